@@ -1,0 +1,221 @@
+//! `sweep simulate`: one job end to end, with progress and a summary.
+
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::engine::params::{study_rate, JobParams, STUDY_RATES};
+use crate::engine::{Phase, Sample, Simulation};
+
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Named strain rate of the study: v1 (ε = 1e-5 per step) … v5 (1e-9).
+    #[arg(long, conflicts_with = "strain_per_step")]
+    pub rate: Option<String>,
+    /// Relative shrink of the cell side per step, ε (instead of --rate).
+    #[arg(long, allow_hyphen_values = true)]
+    pub strain_per_step: Option<f64>,
+    /// Seed of the initial structure.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Number of particles N.
+    #[arg(long, default_value_t = 1000)]
+    pub particles: usize,
+    /// Time step as a multiple of T (0.04 T ≈ 29.6 fs).
+    #[arg(long, allow_hyphen_values = true)]
+    pub dt_factor: Option<f64>,
+    /// Duration of the preliminary relaxation, ns.
+    #[arg(long, allow_hyphen_values = true)]
+    pub pre_relax_ns: Option<f64>,
+    /// Duration of the post-compression relaxation, ns.
+    #[arg(long, allow_hyphen_values = true)]
+    pub post_relax_ns: Option<f64>,
+    /// Target density of the compression.
+    #[arg(long, allow_hyphen_values = true)]
+    pub target_density: Option<f64>,
+    /// Large-strain correction c_H of the Hertz law (0: plain Hertz).
+    #[arg(long, allow_hyphen_values = true)]
+    pub c_h: Option<f64>,
+    /// Switch off the elastic (modified Hertz) repulsion.
+    #[arg(long)]
+    pub no_elastic: bool,
+    /// Switch off the viscous contact stresses.
+    #[arg(long)]
+    pub no_viscous: bool,
+    /// Switch off the tangential (Mindlin) force.
+    #[arg(long)]
+    pub no_friction: bool,
+    /// Switch off the van der Waals (Hamaker) attraction.
+    #[arg(long)]
+    pub no_hamaker: bool,
+    /// Switch off the interparticle bonds.
+    #[arg(long)]
+    pub no_bonds: bool,
+    /// Write the trajectory (one row per sample) to this CSV file.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+impl SimulateArgs {
+    /// The job the arguments describe (validated by the engine).
+    pub fn job(&self) -> anyhow::Result<JobParams> {
+        let strain = match (&self.rate, self.strain_per_step) {
+            (Some(name), None) => study_rate(name).with_context(|| {
+                let names: Vec<&str> = STUDY_RATES.iter().map(|(n, _)| *n).collect();
+                format!("--rate: expected one of {}, got {name:?}", names.join(", "))
+            })?,
+            (None, Some(e)) => e,
+            (None, None) => bail!("give --rate v1..v5 or --strain-per-step"),
+            (Some(_), Some(_)) => unreachable!("clap rejects both"),
+        };
+        let mut job = JobParams::study(strain, self.seed);
+        job.particles = self.particles;
+        let p = &mut job.protocol;
+        if let Some(v) = self.dt_factor {
+            p.dt_factor = v;
+        }
+        if let Some(v) = self.pre_relax_ns {
+            p.pre_relax_ns = v;
+        }
+        if let Some(v) = self.post_relax_ns {
+            p.post_relax_ns = v;
+        }
+        if let Some(v) = self.target_density {
+            p.target_density = v;
+        }
+        let laws = &mut job.model.laws;
+        if let Some(v) = self.c_h {
+            laws.elastic.c_h = v;
+        }
+        laws.elastic.enabled &= !self.no_elastic;
+        laws.viscous.enabled &= !self.no_viscous;
+        laws.friction.enabled &= !self.no_friction;
+        laws.hamaker.enabled &= !self.no_hamaker;
+        laws.bonds.enabled &= !self.no_bonds;
+        job.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+        Ok(job)
+    }
+}
+
+pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+    let job = args.job()?;
+    let mut sim = Simulation::new(&job)?;
+    let total = sim.plan().total_steps();
+    let bar = if std::io::stderr().is_terminal() {
+        let bar = ProgressBar::new(total);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {percent:>3}% eta {eta} {msg}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        bar
+    } else {
+        ProgressBar::hidden()
+    };
+    let started = Instant::now();
+    let mut samples: Vec<Sample> = Vec::new();
+    // Chunks of about 2e6 particle-steps keep the bar lively without cost.
+    let chunk = (2_000_000 / job.particles.max(1) as u64).max(100);
+    let outcome = loop {
+        if sim.is_done() {
+            break Ok(());
+        }
+        match sim.run(chunk, &mut samples) {
+            Ok(_) => {
+                let o = sim.last_observables();
+                bar.set_position(sim.state().step);
+                bar.set_message(format!(
+                    "{} ρ={:.4} p={:.1} MPa",
+                    sim.phase(),
+                    o.density,
+                    sim.units().stress_to_mpa(o.pressure())
+                ));
+            }
+            Err(e) => break Err(e),
+        }
+    };
+    bar.finish_and_clear();
+    let wall = started.elapsed().as_secs_f64();
+    if let Some(path) = &args.out {
+        write_csv(path, &samples)?;
+    }
+    outcome.with_context(|| {
+        format!(
+            "job (seed {}, ε = {:e}) stopped",
+            job.seed, job.strain_per_step
+        )
+    })?;
+
+    let steps = sim.state().step;
+    let per = wall * 1e9 / (steps as f64 * job.particles as f64);
+    let last_of = |phase: Phase| samples.iter().rev().find(|s| s.phase == phase);
+    let mpa = |s: Option<&Sample>| {
+        s.map(|s| format!("{:.2} MPa", s.pressure_mpa))
+            .unwrap_or_else(|| "n/a".into())
+    };
+    let last = samples.last();
+    let mut out = std::io::stdout().lock();
+    writeln!(
+        out,
+        "job: N = {}, ε = {:e} per step (v = {:.3e} 1/s), seed {}, laws {}",
+        job.particles,
+        job.strain_per_step,
+        2.0 * job.strain_per_step / (sim.dt() * sim.units().time_s),
+        job.seed,
+        sim.coefficients().laws.describe()
+    )?;
+    writeln!(
+        out,
+        "steps: {steps} ({} pre-relaxation, {} compression, {} post-relaxation)",
+        sim.plan().pre_relax_steps,
+        sim.plan().compression.steps,
+        sim.plan().post_relax_steps
+    )?;
+    writeln!(
+        out,
+        "wall time: {wall:.2} s ({per:.2} ns per particle-step)"
+    )?;
+    writeln!(out, "final density: {:.6}", sim.density())?;
+    writeln!(
+        out,
+        "pressure at the end of compression: {}",
+        mpa(last_of(Phase::Compression))
+    )?;
+    writeln!(
+        out,
+        "pressure at the end of relaxation: {}",
+        mpa(last_of(Phase::PostRelax))
+    )?;
+    if let Some(s) = last {
+        writeln!(out, "coordination number: {:.3}", s.coordination)?;
+        writeln!(out, "bonds: {:.0}", s.bonds)?;
+    }
+    if let Some(path) = &args.out {
+        writeln!(
+            out,
+            "trajectory: {} samples in {}",
+            samples.len(),
+            path.display()
+        )?;
+    }
+    Ok(())
+}
+
+fn write_csv(path: &PathBuf, samples: &[Sample]) -> anyhow::Result<()> {
+    let file = std::fs::File::create(path)
+        .with_context(|| format!("{}: cannot create", path.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    writeln!(w, "{}", Sample::CSV_HEADER)?;
+    for s in samples {
+        writeln!(w, "{}", s.csv_row())?;
+    }
+    w.flush()
+        .with_context(|| format!("{}: cannot write", path.display()))?;
+    Ok(())
+}

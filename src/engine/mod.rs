@@ -1,0 +1,48 @@
+//! The embedded 2D discrete-element engine of MODEL.md §1–4.
+//!
+//! Architecture invariant: nothing here does I/O, SQL, threads or argument
+//! parsing. A job is a [`Simulation`]: parameters in, samples out, state to
+//! bytes and back. Reduced units inside (d, m, T, E); SI at the boundary
+//! ([`units::Units`], [`observe::Sample`]).
+
+pub mod contact;
+pub mod forces;
+pub mod init;
+pub mod neighbor;
+pub mod observe;
+pub mod params;
+pub mod schedule;
+pub mod sim;
+pub mod units;
+
+pub use observe::Sample;
+pub use params::{JobParams, ModelParams, ParamError, Protocol};
+pub use schedule::Phase;
+pub use sim::{RunStatus, Simulation, State, Structure};
+
+/// Version of the engine's results: bump it whenever a change makes the same
+/// parameters give different trajectories, so that stored jobs are not mixed up.
+pub const MODEL_VERSION: u32 = 1;
+
+/// Why a job stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    #[error("invalid parameter: {0}")]
+    Params(#[from] ParamError),
+    #[error(transparent)]
+    Growth(#[from] init::GrowthError),
+    #[error("invalid structure: {0}")]
+    Structure(String),
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+    /// A non-finite value, an overlap beyond the limit or a runaway kinetic energy.
+    #[error("instability at step {step} ({phase}): {quantity} = {value:e} (limit {limit:e}), particle(s) {particles:?}")]
+    Instability {
+        step: u64,
+        phase: Phase,
+        quantity: &'static str,
+        value: f64,
+        limit: f64,
+        particles: Vec<usize>,
+    },
+}

@@ -1,0 +1,168 @@
+//! Observables of MODEL.md §4 and the block averages that make a trajectory sample.
+
+use serde::{Deserialize, Serialize};
+
+use super::schedule::Phase;
+use super::units::Units;
+
+/// Per-step observables, summed over a block of steps (reduced units).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BlockAccumulator {
+    pub steps: u64,
+    pub time: f64,
+    pub density: f64,
+    pub side: f64,
+    /// Contact stress P_ab = (1/(d L²)) Σ F_a r_b: [xx, xy, yx, yy].
+    pub stress: [f64; 4],
+    /// Kinetic stress (1/(d L²)) Σ m v_a v_b: [xx, xy, yy].
+    pub kinetic_stress: [f64; 3],
+    pub coordination: f64,
+    pub bonds: f64,
+    pub kinetic_energy: f64,
+    pub rotational_energy: f64,
+    /// Largest overlap over the block (a maximum, not a mean).
+    pub max_overlap: f64,
+}
+
+/// One step's observables (reduced units), the input of the accumulator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct StepObservables {
+    pub time: f64,
+    pub density: f64,
+    pub side: f64,
+    pub stress: [f64; 4],
+    pub kinetic_stress: [f64; 3],
+    pub coordination: f64,
+    pub bonds: f64,
+    pub kinetic_energy: f64,
+    pub rotational_energy: f64,
+    pub max_overlap: f64,
+}
+
+impl StepObservables {
+    /// Hydrostatic pressure of the contact stress, (P_xx + P_yy)/2, units of E.
+    pub fn pressure(&self) -> f64 {
+        0.5 * (self.stress[0] + self.stress[3])
+    }
+}
+
+impl BlockAccumulator {
+    pub fn add(&mut self, o: &StepObservables) {
+        self.steps += 1;
+        self.time += o.time;
+        self.density += o.density;
+        self.side += o.side;
+        for k in 0..4 {
+            self.stress[k] += o.stress[k];
+        }
+        for k in 0..3 {
+            self.kinetic_stress[k] += o.kinetic_stress[k];
+        }
+        self.coordination += o.coordination;
+        self.bonds += o.bonds;
+        self.kinetic_energy += o.kinetic_energy;
+        self.rotational_energy += o.rotational_energy;
+        self.max_overlap = self.max_overlap.max(o.max_overlap);
+    }
+
+    /// The block's mean (maximum for the overlap), converted to SI, and reset.
+    pub fn take(
+        &mut self,
+        step: u64,
+        phase: Phase,
+        phase_start_time: f64,
+        units: &Units,
+    ) -> Sample {
+        let k = 1.0 / self.steps.max(1) as f64;
+        let t_ns = units.time_ns();
+        let mpa = |v: f64| units.stress_to_mpa(v * k);
+        let s = Sample {
+            step,
+            phase,
+            time_ns: self.time * k * t_ns,
+            phase_time_ns: (self.time * k - phase_start_time) * t_ns,
+            density: self.density * k,
+            side_nm: units.length_to_nm(self.side * k),
+            pressure_mpa: mpa(0.5 * (self.stress[0] + self.stress[3])),
+            stress_xx_mpa: mpa(self.stress[0]),
+            stress_yy_mpa: mpa(self.stress[3]),
+            stress_xy_mpa: mpa(0.5 * (self.stress[1] + self.stress[2])),
+            kinetic_pressure_mpa: mpa(0.5 * (self.kinetic_stress[0] + self.kinetic_stress[2])),
+            coordination: self.coordination * k,
+            bonds: self.bonds * k,
+            kinetic_energy_zj: units.energy_to_zj(self.kinetic_energy * k),
+            rotational_energy_zj: units.energy_to_zj(self.rotational_energy * k),
+            max_overlap: self.max_overlap,
+            block_steps: self.steps,
+        };
+        *self = BlockAccumulator::default();
+        s
+    }
+}
+
+/// One row of a job's trajectory: block averages over the steps since the
+/// previous sample (MODEL.md §3), in SI-derived units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Last step of the block (global step count).
+    pub step: u64,
+    pub phase: Phase,
+    /// Mean time of the block since the start of the job, ns.
+    pub time_ns: f64,
+    /// Mean time of the block since the start of its phase, ns.
+    pub phase_time_ns: f64,
+    /// Mean area fraction over the block.
+    pub density: f64,
+    /// Mean cell side, nm.
+    pub side_nm: f64,
+    /// Contact part of the hydrostatic pressure (P_xx + P_yy)/2, MPa.
+    pub pressure_mpa: f64,
+    pub stress_xx_mpa: f64,
+    pub stress_yy_mpa: f64,
+    /// Symmetric part of the shear stress, (P_xy + P_yx)/2, MPa.
+    pub stress_xy_mpa: f64,
+    /// Kinetic part of the pressure, reported separately, MPa.
+    pub kinetic_pressure_mpa: f64,
+    /// Mean coordination number k_av = 2 N_c / N.
+    pub coordination: f64,
+    /// Mean number of bonds.
+    pub bonds: f64,
+    /// Translational kinetic energy of all particles, zJ.
+    pub kinetic_energy_zj: f64,
+    /// Rotational kinetic energy of all particles, zJ.
+    pub rotational_energy_zj: f64,
+    /// Largest overlap h/d over the block.
+    pub max_overlap: f64,
+    /// Number of steps averaged.
+    pub block_steps: u64,
+}
+
+impl Sample {
+    /// Column names of [`Sample::csv_row`].
+    pub const CSV_HEADER: &'static str = "step,phase,time_ns,phase_time_ns,density,side_nm,pressure_mpa,stress_xx_mpa,stress_yy_mpa,stress_xy_mpa,kinetic_pressure_mpa,coordination,bonds,kinetic_energy_zj,rotational_energy_zj,max_overlap,block_steps";
+
+    /// The sample as one CSV row; floats in shortest round-trip form, so the
+    /// text is as deterministic as the numbers.
+    pub fn csv_row(&self) -> String {
+        format!(
+            "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}",
+            self.step,
+            self.phase,
+            self.time_ns,
+            self.phase_time_ns,
+            self.density,
+            self.side_nm,
+            self.pressure_mpa,
+            self.stress_xx_mpa,
+            self.stress_yy_mpa,
+            self.stress_xy_mpa,
+            self.kinetic_pressure_mpa,
+            self.coordination,
+            self.bonds,
+            self.kinetic_energy_zj,
+            self.rotational_energy_zj,
+            self.max_overlap,
+            self.block_steps
+        )
+    }
+}

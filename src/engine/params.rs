@@ -1,0 +1,487 @@
+//! Parameters of a job: material, interaction laws, protocol and numerics (MODEL.md §1–3).
+//!
+//! These are the user-facing values, in the SI-derived units named in each
+//! field (GPa, nm, ns, J). They are validated once, by [`JobParams::validate`],
+//! and then turned into reduced coefficients by the engine. Every default is
+//! MODEL.md's; the ones marked "reconstruction" are ours and documented there.
+
+use serde::{Deserialize, Serialize};
+
+/// A parameter that failed validation: where it is, what was expected, what was found.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{path}: must be {expected}, got {found}")]
+pub struct ParamError {
+    /// Dotted path of the field, e.g. `model.material.poisson_ratio`.
+    pub path: String,
+    /// What a valid value looks like.
+    pub expected: String,
+    /// The value found, as text.
+    pub found: String,
+}
+
+fn check(path: &str, ok: bool, expected: &str, found: f64) -> Result<(), ParamError> {
+    if ok && found.is_finite() {
+        Ok(())
+    } else {
+        Err(ParamError {
+            path: path.to_string(),
+            expected: expected.to_string(),
+            found: format!("{found}"),
+        })
+    }
+}
+
+fn join(prefix: &str, field: &str) -> String {
+    if prefix.is_empty() {
+        field.to_string()
+    } else {
+        format!("{prefix}.{field}")
+    }
+}
+
+/// Material constants of the particles (MODEL.md §1). Defaults: alumina, d = 10 nm.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Material {
+    /// Young modulus E, GPa.
+    pub young_modulus_gpa: f64,
+    /// Poisson ratio ν, in (−1, 0.5).
+    pub poisson_ratio: f64,
+    /// Density of the particle material ρ_m, kg/m³.
+    pub density_kg_m3: f64,
+    /// Particle diameter d, nm.
+    pub diameter_nm: f64,
+    /// Shear viscosity η of the material, Pa·s (viscous contact stresses, §2.2).
+    pub shear_viscosity_pa_s: f64,
+    /// Coulomb friction coefficient μ (§2.3).
+    pub friction_coefficient: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            young_modulus_gpa: 382.0,
+            poisson_ratio: 0.25,
+            density_kg_m3: 3990.0,
+            diameter_nm: 10.0,
+            shear_viscosity_pa_s: 0.001,
+            friction_coefficient: 0.5,
+        }
+    }
+}
+
+/// Elastic repulsion, modified Hertz law (§2.1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ElasticLaw {
+    pub enabled: bool,
+    /// Large-strain correction c_H of f_e = K_H d² ĥ^{3/2} (1 + c_H ĥ); 0 is plain
+    /// Hertz. Default 1.5 (reconstruction).
+    pub c_h: f64,
+}
+
+impl Default for ElasticLaw {
+    fn default() -> Self {
+        ElasticLaw {
+            enabled: true,
+            c_h: 1.5,
+        }
+    }
+}
+
+/// A law that has no parameter of its own besides the material's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Switch {
+    pub enabled: bool,
+}
+
+impl Default for Switch {
+    fn default() -> Self {
+        Switch { enabled: true }
+    }
+}
+
+/// Dispersive attraction, Hamaker's sphere–sphere formula (§2.4).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HamakerLaw {
+    pub enabled: bool,
+    /// Hamaker constant A_H, J. Default 15.2e−20 (alumina in vacuum; reconstruction).
+    pub constant_j: f64,
+    /// Smallest gap used in the formula, δ₀, nm. Default 0.4 (reconstruction).
+    pub min_gap_nm: f64,
+    /// Cutoff gap s_c in units of d; the force is shifted to zero there. Default 0.5.
+    pub cutoff_gap_d: f64,
+}
+
+impl Default for HamakerLaw {
+    fn default() -> Self {
+        HamakerLaw {
+            enabled: true,
+            constant_j: 15.2e-20,
+            min_gap_nm: 0.4,
+            cutoff_gap_d: 0.5,
+        }
+    }
+}
+
+/// Strong interparticle bonds, "system II" (§2.5, reconstruction).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BondLaw {
+    pub enabled: bool,
+    /// Neck radius a_b in units of d. Default 0.05.
+    pub neck_radius_d: f64,
+    /// Bond strength σ_b, GPa. Default 5.
+    pub strength_gpa: f64,
+}
+
+impl Default for BondLaw {
+    fn default() -> Self {
+        BondLaw {
+            enabled: true,
+            neck_radius_d: 0.05,
+            strength_gpa: 5.0,
+        }
+    }
+}
+
+/// The five interaction laws of §2, each switchable.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Laws {
+    pub elastic: ElasticLaw,
+    pub viscous: Switch,
+    pub friction: Switch,
+    pub hamaker: HamakerLaw,
+    pub bonds: BondLaw,
+}
+
+/// The physical model: material and laws.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelParams {
+    pub material: Material,
+    pub laws: Laws,
+}
+
+/// How often a job records a sample (§3: block averages between samples).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sampling {
+    /// Interval of the linear grid of the preliminary relaxation, ns.
+    pub pre_relax_interval_ns: f64,
+    /// Density step of the compression grid (Δρ ≤ 0.001 resolves the fits).
+    pub density_step: f64,
+    /// First time of the logarithmic grid of the post-relaxation, ns.
+    pub post_relax_first_ns: f64,
+    /// Points per decade of the logarithmic grid of the post-relaxation.
+    pub post_relax_per_decade: u32,
+}
+
+impl Default for Sampling {
+    fn default() -> Self {
+        Sampling {
+            pre_relax_interval_ns: 0.1,
+            density_step: 0.001,
+            post_relax_first_ns: 0.001,
+            post_relax_per_decade: 20,
+        }
+    }
+}
+
+/// Limits beyond which a job is declared unstable and stopped.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Limits {
+    /// Largest admissible overlap h/d. Default 0.25.
+    pub max_overlap_d: f64,
+    /// Largest admissible mean kinetic energy per particle (translation +
+    /// rotation), in units of E d³. Default 1e−3 (an r.m.s. speed near 600 m/s
+    /// for alumina at d = 10 nm, far beyond anything the protocol produces).
+    pub max_kinetic_energy: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_overlap_d: 0.25,
+            max_kinetic_energy: 1e-3,
+        }
+    }
+}
+
+/// The protocol of one job (§3) and its numerics.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Protocol {
+    /// Density (area fraction) of the initial structure, ρ₀.
+    pub initial_density: f64,
+    /// Density at which compression stops, exactly.
+    pub target_density: f64,
+    /// Duration of the preliminary relaxation at fixed cell, ns.
+    pub pre_relax_ns: f64,
+    /// Duration of the post-compression relaxation at fixed cell, ns.
+    pub post_relax_ns: f64,
+    /// Time step as a multiple of the time unit T.
+    pub dt_factor: f64,
+    /// Verlet-list skin, in units of d (a speed knob; results do not depend on it).
+    pub skin_d: f64,
+    pub sampling: Sampling,
+    pub limits: Limits,
+}
+
+impl Default for Protocol {
+    fn default() -> Self {
+        Protocol {
+            initial_density: 0.5,
+            target_density: 0.95,
+            pre_relax_ns: 10.0,
+            post_relax_ns: 30.0,
+            dt_factor: 0.04,
+            skin_d: 0.2,
+            sampling: Sampling::default(),
+            limits: Limits::default(),
+        }
+    }
+}
+
+/// Everything that determines one job's trajectory.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JobParams {
+    pub model: ModelParams,
+    pub protocol: Protocol,
+    /// Number of particles N.
+    pub particles: usize,
+    /// Relative shrink of the cell side per step, ε (strain rate v = 2ε/dt).
+    pub strain_per_step: f64,
+    /// Seed of the initial structure.
+    pub seed: u64,
+}
+
+/// The study's five rates (MODEL.md §3.3): name and strain per step.
+pub const STUDY_RATES: [(&str, f64); 5] = [
+    ("v1", 1e-5),
+    ("v2", 1e-6),
+    ("v3", 1e-7),
+    ("v4", 1e-8),
+    ("v5", 1e-9),
+];
+
+/// Strain per step of a named study rate (`v1` … `v5`).
+pub fn study_rate(name: &str) -> Option<f64> {
+    STUDY_RATES
+        .iter()
+        .find(|(n, _)| n.eq_ignore_ascii_case(name))
+        .map(|(_, e)| *e)
+}
+
+impl Material {
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        let p = |f| join(prefix, f);
+        check(
+            &p("young_modulus_gpa"),
+            self.young_modulus_gpa > 0.0,
+            "> 0 (GPa)",
+            self.young_modulus_gpa,
+        )?;
+        check(
+            &p("poisson_ratio"),
+            self.poisson_ratio > -1.0 && self.poisson_ratio < 0.5,
+            "in (-1, 0.5)",
+            self.poisson_ratio,
+        )?;
+        check(
+            &p("density_kg_m3"),
+            self.density_kg_m3 > 0.0,
+            "> 0 (kg/m^3)",
+            self.density_kg_m3,
+        )?;
+        check(
+            &p("diameter_nm"),
+            self.diameter_nm > 0.0,
+            "> 0 (nm)",
+            self.diameter_nm,
+        )?;
+        check(
+            &p("shear_viscosity_pa_s"),
+            self.shear_viscosity_pa_s >= 0.0,
+            ">= 0 (Pa s)",
+            self.shear_viscosity_pa_s,
+        )?;
+        check(
+            &p("friction_coefficient"),
+            self.friction_coefficient >= 0.0,
+            ">= 0",
+            self.friction_coefficient,
+        )
+    }
+}
+
+impl ModelParams {
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        self.material.validate(&join(prefix, "material"))?;
+        let laws = join(prefix, "laws");
+        let l = &self.laws;
+        check(
+            &join(&laws, "elastic.c_h"),
+            l.elastic.c_h >= 0.0,
+            ">= 0",
+            l.elastic.c_h,
+        )?;
+        if l.viscous.enabled && self.material.poisson_ratio == 0.0 {
+            return Err(ParamError {
+                path: join(prefix, "material.poisson_ratio"),
+                expected: "non-zero when the viscous law is on (A ∝ 1/ν²)".into(),
+                found: "0".into(),
+            });
+        }
+        let h = &l.hamaker;
+        check(
+            &join(&laws, "hamaker.constant_j"),
+            h.constant_j >= 0.0,
+            ">= 0 (J)",
+            h.constant_j,
+        )?;
+        check(
+            &join(&laws, "hamaker.min_gap_nm"),
+            h.min_gap_nm > 0.0 && h.min_gap_nm < h.cutoff_gap_d * self.material.diameter_nm,
+            "> 0 (nm) and below the cutoff gap",
+            h.min_gap_nm,
+        )?;
+        check(
+            &join(&laws, "hamaker.cutoff_gap_d"),
+            h.cutoff_gap_d > 0.0 && h.cutoff_gap_d <= 2.0,
+            "in (0, 2] (units of d)",
+            h.cutoff_gap_d,
+        )?;
+        let b = &l.bonds;
+        check(
+            &join(&laws, "bonds.neck_radius_d"),
+            b.neck_radius_d > 0.0 && b.neck_radius_d < 0.5,
+            "in (0, 0.5) (units of d)",
+            b.neck_radius_d,
+        )?;
+        check(
+            &join(&laws, "bonds.strength_gpa"),
+            b.strength_gpa > 0.0,
+            "> 0 (GPa)",
+            b.strength_gpa,
+        )
+    }
+}
+
+impl Protocol {
+    pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
+        let p = |f| join(prefix, f);
+        check(
+            &p("initial_density"),
+            self.initial_density > 0.0 && self.initial_density < 0.9069,
+            "in (0, 0.9069) (area fraction below hexagonal packing)",
+            self.initial_density,
+        )?;
+        check(
+            &p("target_density"),
+            self.target_density > self.initial_density && self.target_density < 1.2,
+            &format!(
+                "above initial_density ({}) and below 1.2",
+                self.initial_density
+            ),
+            self.target_density,
+        )?;
+        check(
+            &p("pre_relax_ns"),
+            self.pre_relax_ns >= 0.0,
+            ">= 0 (ns)",
+            self.pre_relax_ns,
+        )?;
+        check(
+            &p("post_relax_ns"),
+            self.post_relax_ns >= 0.0,
+            ">= 0 (ns)",
+            self.post_relax_ns,
+        )?;
+        check(
+            &p("dt_factor"),
+            self.dt_factor > 0.0 && self.dt_factor <= 10.0,
+            "in (0, 10] (units of T)",
+            self.dt_factor,
+        )?;
+        check(
+            &p("skin_d"),
+            self.skin_d > 0.0 && self.skin_d <= 2.0,
+            "in (0, 2] (units of d)",
+            self.skin_d,
+        )?;
+        let s = &self.sampling;
+        check(
+            &p("sampling.pre_relax_interval_ns"),
+            s.pre_relax_interval_ns > 0.0,
+            "> 0 (ns)",
+            s.pre_relax_interval_ns,
+        )?;
+        check(
+            &p("sampling.density_step"),
+            s.density_step > 0.0 && s.density_step <= 0.1,
+            "in (0, 0.1]",
+            s.density_step,
+        )?;
+        check(
+            &p("sampling.post_relax_first_ns"),
+            s.post_relax_first_ns > 0.0,
+            "> 0 (ns)",
+            s.post_relax_first_ns,
+        )?;
+        check(
+            &p("sampling.post_relax_per_decade"),
+            s.post_relax_per_decade >= 1 && s.post_relax_per_decade <= 1000,
+            "in [1, 1000]",
+            s.post_relax_per_decade as f64,
+        )?;
+        check(
+            &p("limits.max_overlap_d"),
+            self.limits.max_overlap_d > 0.0 && self.limits.max_overlap_d < 1.0,
+            "in (0, 1) (units of d)",
+            self.limits.max_overlap_d,
+        )?;
+        check(
+            &p("limits.max_kinetic_energy"),
+            self.limits.max_kinetic_energy > 0.0,
+            "> 0 (units of E d^3)",
+            self.limits.max_kinetic_energy,
+        )
+    }
+}
+
+impl JobParams {
+    /// The study's job at the given rate and seed, with every default of MODEL.md.
+    pub fn study(strain_per_step: f64, seed: u64) -> Self {
+        JobParams {
+            model: ModelParams::default(),
+            protocol: Protocol::default(),
+            particles: 1000,
+            strain_per_step,
+            seed,
+        }
+    }
+
+    /// Check every field; the first bad one is reported with its path.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.model.validate("model")?;
+        self.protocol.validate("protocol")?;
+        check(
+            "particles",
+            self.particles >= 2 && self.particles <= 10_000_000,
+            "in [2, 1e7]",
+            self.particles as f64,
+        )?;
+        check(
+            "strain_per_step",
+            self.strain_per_step > 0.0 && self.strain_per_step < 1e-2,
+            "in (0, 1e-2)",
+            self.strain_per_step,
+        )
+    }
+}

@@ -1,0 +1,723 @@
+//! One job of MODEL.md §3: the state, velocity-Verlet stepping with the affine
+//! compression, the phases, sampling, instability checks and checkpoints.
+
+use serde::{Deserialize, Serialize};
+
+use super::contact::Coefficients;
+use super::forces::{self, Kinematics, Loads, PairStats};
+use super::init;
+use super::neighbor::{nearest_image, NeighborSearch, PairList};
+use super::observe::{BlockAccumulator, Sample, StepObservables};
+use super::params::JobParams;
+use super::schedule::{self, CompressionSchedule, Phase};
+use super::units::Units;
+use super::EngineError;
+
+/// Moment of inertia of a sphere about a diameter, J = m d²/10, reduced units.
+const INERTIA: f64 = 0.1;
+
+/// Magic bytes and format version at the start of a checkpoint.
+const CHECKPOINT_MAGIC: &[u8; 8] = b"SWEEPCK1";
+
+/// Positions and velocities of a scene given by hand (reduced units).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Structure {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+    pub omega: Vec<f64>,
+    /// Side of the periodic cell.
+    pub side: f64,
+}
+
+impl Structure {
+    /// Particles at rest at the given positions.
+    pub fn at_rest(x: Vec<f64>, y: Vec<f64>, side: f64) -> Self {
+        let n = x.len();
+        Structure {
+            x,
+            y,
+            vx: vec![0.0; n],
+            vy: vec![0.0; n],
+            omega: vec![0.0; n],
+            side,
+        }
+    }
+}
+
+/// Everything that evolves in a job; serialised whole in a checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+    /// Rotation angle of each particle, rad.
+    pub angle: Vec<f64>,
+    /// Angular velocity, rad per T.
+    pub omega: Vec<f64>,
+    /// Forces and torques of the last evaluation (needed by the next half kick).
+    pub fx: Vec<f64>,
+    pub fy: Vec<f64>,
+    pub torque: Vec<f64>,
+    /// Side of the periodic square cell.
+    pub side: f64,
+    pub pairs: PairList,
+    /// Positions and side at the last list build (rebuild criterion).
+    pub build_x: Vec<f64>,
+    pub build_y: Vec<f64>,
+    pub build_side: f64,
+    /// Steps done since the start of the job.
+    pub step: u64,
+    pub phase: Phase,
+    /// Steps done in the current phase.
+    pub phase_step: u64,
+    /// Time (reduced) at which the current phase began.
+    pub phase_start_time: f64,
+    /// Index of the next sample point of the current phase.
+    pub next_sample: usize,
+    pub block: BlockAccumulator,
+    /// Neighbour-list builds so far.
+    pub rebuilds: u64,
+    /// Side of the cell when the job started (the compression starts from it).
+    pub initial_side: f64,
+    /// Observables of the last step.
+    pub last: StepObservables,
+}
+
+/// Step counts and sampling grids of the three phases.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PhasePlan {
+    pub pre_relax_steps: u64,
+    pub compression: CompressionSchedule,
+    pub post_relax_steps: u64,
+    /// Sample points (phase steps) of pre-relaxation, compression, post-relaxation.
+    pub grids: [Vec<u64>; 3],
+}
+
+impl PhasePlan {
+    pub fn steps(&self, phase: Phase) -> u64 {
+        match phase {
+            Phase::PreRelax => self.pre_relax_steps,
+            Phase::Compression => self.compression.steps,
+            Phase::PostRelax => self.post_relax_steps,
+            Phase::Done => 0,
+        }
+    }
+
+    pub fn grid(&self, phase: Phase) -> &[u64] {
+        match phase {
+            Phase::PreRelax => &self.grids[0],
+            Phase::Compression => &self.grids[1],
+            Phase::PostRelax => &self.grids[2],
+            Phase::Done => &[],
+        }
+    }
+
+    pub fn total_steps(&self) -> u64 {
+        self.pre_relax_steps + self.compression.steps + self.post_relax_steps
+    }
+}
+
+/// What a call to [`Simulation::run`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RunStatus {
+    pub steps: u64,
+    /// The phase now (after the last step).
+    pub phase: Phase,
+    /// Whether the run stopped because a phase ended.
+    pub phase_ended: bool,
+}
+
+/// One job of the protocol: parameters, coefficients, state and scratch.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    params: JobParams,
+    coefficients: Coefficients,
+    units: Units,
+    /// Time step in T.
+    dt: f64,
+    /// Verlet-list range: interaction cutoff + skin.
+    list_range: f64,
+    plan: PhasePlan,
+    state: State,
+    search: NeighborSearch,
+}
+
+impl Simulation {
+    /// A job from its parameters: validate, grow the initial structure, build
+    /// the neighbour list and evaluate the initial forces.
+    pub fn new(params: &JobParams) -> Result<Self, EngineError> {
+        params.validate()?;
+        let coefficients = Coefficients::new(&params.model);
+        let side = schedule::side_for_density(params.particles, params.protocol.initial_density);
+        let bond_distance = 1.0 - coefficients.equilibrium_overlap();
+        let (x, y) = init::grow_tree(params.particles, side, bond_distance, params.seed)?;
+        Self::start(params, Structure::at_rest(x, y, side))
+    }
+
+    /// A job that starts from a given structure instead of growing one; the
+    /// protocol's initial density is replaced by that of `structure.side`.
+    pub fn with_structure(params: &JobParams, structure: Structure) -> Result<Self, EngineError> {
+        let n = structure.x.len();
+        let mut params = params.clone();
+        params.protocol.initial_density = schedule::density_of(n, structure.side);
+        params.validate()?;
+        Self::start(&params, structure)
+    }
+
+    /// Put a structure of validated parameters into a fresh state.
+    fn start(params: &JobParams, structure: Structure) -> Result<Self, EngineError> {
+        let n = structure.x.len();
+        if n != params.particles
+            || [&structure.y, &structure.vx, &structure.vy, &structure.omega]
+                .iter()
+                .any(|v| v.len() != n)
+        {
+            return Err(EngineError::Structure(format!(
+                "structure has {} positions, parameters say {} particles",
+                n, params.particles
+            )));
+        }
+        let side = structure.side;
+        let state = State {
+            x: structure.x,
+            y: structure.y,
+            vx: structure.vx,
+            vy: structure.vy,
+            angle: vec![0.0; n],
+            omega: structure.omega,
+            fx: vec![0.0; n],
+            fy: vec![0.0; n],
+            torque: vec![0.0; n],
+            side,
+            pairs: PairList::default(),
+            build_x: Vec::new(),
+            build_y: Vec::new(),
+            build_side: side,
+            step: 0,
+            phase: Phase::PreRelax,
+            phase_step: 0,
+            phase_start_time: 0.0,
+            next_sample: 0,
+            block: BlockAccumulator::default(),
+            rebuilds: 0,
+            initial_side: side,
+            last: StepObservables::default(),
+        };
+        let mut sim = Self::assemble(params, state)?;
+        sim.skip_empty_phases();
+        sim.rebuild();
+        let stats = sim.evaluate_forces(0.0);
+        sim.state.last = sim.observe(&stats);
+        Ok(sim)
+    }
+
+    /// Coefficients, phase plan and checks derived from the parameters, around a state.
+    fn assemble(params: &JobParams, state: State) -> Result<Self, EngineError> {
+        let n = params.particles;
+        let coefficients = Coefficients::new(&params.model);
+        let units = Units::of(&params.model.material);
+        let p = &params.protocol;
+        let dt = p.dt_factor;
+        let dt_ns = dt * units.time_ns();
+        let list_range = coefficients.cutoff + p.skin_d;
+        let initial_side = state.initial_side;
+        let final_side = schedule::side_for_density(n, p.target_density);
+        if final_side >= initial_side {
+            return Err(EngineError::Structure(format!(
+                "target density {} is not above the structure's density {}",
+                p.target_density,
+                schedule::density_of(n, initial_side)
+            )));
+        }
+        if final_side <= 2.0 * list_range {
+            return Err(EngineError::Structure(format!(
+                "cell side {final_side:.3} d at the target density is not above twice the neighbour range ({list_range:.3} d): use more particles or a smaller skin"
+            )));
+        }
+        let compression =
+            CompressionSchedule::new(initial_side, final_side, params.strain_per_step);
+        let pre = schedule::steps_for(p.pre_relax_ns, dt_ns);
+        let post = schedule::steps_for(p.post_relax_ns, dt_ns);
+        let s = &p.sampling;
+        let grids = [
+            schedule::linear_grid(
+                pre,
+                schedule::steps_for(s.pre_relax_interval_ns, dt_ns).max(1),
+            ),
+            schedule::density_grid(&compression, n, s.density_step),
+            schedule::log_grid(post, s.post_relax_first_ns / dt_ns, s.post_relax_per_decade),
+        ];
+        let plan = PhasePlan {
+            pre_relax_steps: pre,
+            compression,
+            post_relax_steps: post,
+            grids,
+        };
+        Ok(Simulation {
+            params: params.clone(),
+            coefficients,
+            units,
+            dt,
+            list_range,
+            plan,
+            state,
+            search: NeighborSearch::default(),
+        })
+    }
+
+    pub fn params(&self) -> &JobParams {
+        &self.params
+    }
+
+    pub fn coefficients(&self) -> &Coefficients {
+        &self.coefficients
+    }
+
+    pub fn units(&self) -> &Units {
+        &self.units
+    }
+
+    pub fn plan(&self) -> &PhasePlan {
+        &self.plan
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Time step in T.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    pub fn phase(&self) -> Phase {
+        self.state.phase
+    }
+
+    pub fn is_done(&self) -> bool {
+        self.state.phase == Phase::Done
+    }
+
+    /// Observables of the last step (reduced units).
+    pub fn last_observables(&self) -> &StepObservables {
+        &self.state.last
+    }
+
+    /// Current area fraction.
+    pub fn density(&self) -> f64 {
+        schedule::density_of(self.state.x.len(), self.state.side)
+    }
+
+    /// Advance up to `max_steps` steps, stopping early at the end of a phase.
+    /// Samples completed on the way are appended to `samples`.
+    pub fn run(
+        &mut self,
+        max_steps: u64,
+        samples: &mut Vec<Sample>,
+    ) -> Result<RunStatus, EngineError> {
+        let mut steps = 0;
+        let start_phase = self.state.phase;
+        while steps < max_steps && self.state.phase == start_phase && start_phase != Phase::Done {
+            self.step(samples)?;
+            steps += 1;
+        }
+        Ok(RunStatus {
+            steps,
+            phase: self.state.phase,
+            phase_ended: self.state.phase != start_phase,
+        })
+    }
+
+    /// Run to the end of the protocol.
+    pub fn run_to_end(&mut self, samples: &mut Vec<Sample>) -> Result<(), EngineError> {
+        while !self.is_done() {
+            self.run(u64::MAX, samples)?;
+        }
+        Ok(())
+    }
+
+    /// One velocity-Verlet step (MODEL.md §1, §3.3).
+    ///
+    /// Half kick with F(t); drift; affine rescale of the cell and positions when
+    /// compressing; neighbour-list check; forces from the new positions and the
+    /// half-step velocities (the usual DEM choice for velocity-dependent
+    /// forces); second half kick; observables; sampling; instability checks.
+    pub fn step(&mut self, samples: &mut Vec<Sample>) -> Result<(), EngineError> {
+        let dt = self.dt;
+        let half = 0.5 * dt;
+        let (new_side, strain_rate) = match self.state.phase {
+            Phase::Compression => {
+                let n = self.state.phase_step;
+                let c = &self.plan.compression;
+                (c.side_after(n + 1), c.strain_rate(n, dt))
+            }
+            _ => (self.state.side, 0.0),
+        };
+        let st = &mut self.state;
+        let ratio = new_side / st.side;
+        let build_scale = new_side / st.build_side;
+        let mut max_disp2 = 0.0f64;
+        let n = st.x.len();
+        for k in 0..n {
+            st.vx[k] += half * st.fx[k];
+            st.vy[k] += half * st.fy[k];
+            st.omega[k] += half * st.torque[k] / INERTIA;
+            st.x[k] = (st.x[k] + dt * st.vx[k]) * ratio;
+            st.y[k] = (st.y[k] + dt * st.vy[k]) * ratio;
+            st.angle[k] += dt * st.omega[k];
+            let ddx = st.x[k] - build_scale * st.build_x[k];
+            let ddy = st.y[k] - build_scale * st.build_y[k];
+            max_disp2 = max_disp2.max(ddx * ddx + ddy * ddy);
+        }
+        st.side = new_side;
+        // A pair outside the list at the build was farther than the list range;
+        // it can now be inside the cutoff only if the shrink and the two
+        // displacements close the gap.
+        if build_scale * self.list_range - 2.0 * max_disp2.sqrt() < self.coefficients.cutoff {
+            self.rebuild();
+        }
+        let stats = self.evaluate_forces(strain_rate);
+        let st = &mut self.state;
+        for k in 0..n {
+            st.vx[k] += half * st.fx[k];
+            st.vy[k] += half * st.fy[k];
+            st.omega[k] += half * st.torque[k] / INERTIA;
+        }
+        st.step += 1;
+        st.phase_step += 1;
+        let obs = self.observe(&stats);
+        self.state.last = obs;
+        self.state.block.add(&obs);
+        self.check_stability(&stats, &obs)?;
+
+        let st = &mut self.state;
+        let grid = self.plan.grid(st.phase);
+        if grid.get(st.next_sample) == Some(&st.phase_step) {
+            let sample = st
+                .block
+                .take(st.step, st.phase, st.phase_start_time, &self.units);
+            samples.push(sample);
+            st.next_sample += 1;
+        }
+        if st.phase_step >= self.plan.steps(st.phase) {
+            self.advance_phase();
+        }
+        Ok(())
+    }
+
+    fn advance_phase(&mut self) {
+        let st = &mut self.state;
+        st.phase = match st.phase {
+            Phase::PreRelax => Phase::Compression,
+            Phase::Compression => Phase::PostRelax,
+            Phase::PostRelax | Phase::Done => Phase::Done,
+        };
+        st.phase_step = 0;
+        st.next_sample = 0;
+        st.phase_start_time = st.step as f64 * self.dt;
+        st.block = BlockAccumulator::default();
+        self.skip_empty_phases();
+    }
+
+    fn skip_empty_phases(&mut self) {
+        while self.state.phase != Phase::Done && self.plan.steps(self.state.phase) == 0 {
+            self.advance_phase();
+        }
+    }
+
+    fn rebuild(&mut self) {
+        let st = &mut self.state;
+        self.search.rebuild(
+            &mut st.x,
+            &mut st.y,
+            st.side,
+            self.list_range,
+            &mut st.pairs,
+        );
+        st.build_x.clone_from(&st.x);
+        st.build_y.clone_from(&st.y);
+        st.build_side = st.side;
+        st.rebuilds += 1;
+    }
+
+    fn evaluate_forces(&mut self, strain_rate: f64) -> PairStats {
+        let st = &mut self.state;
+        forces::compute(
+            &self.coefficients,
+            self.dt,
+            strain_rate,
+            st.side,
+            &Kinematics {
+                x: &st.x,
+                y: &st.y,
+                vx: &st.vx,
+                vy: &st.vy,
+                omega: &st.omega,
+            },
+            &mut st.pairs,
+            &mut Loads {
+                fx: &mut st.fx,
+                fy: &mut st.fy,
+                torque: &mut st.torque,
+            },
+        )
+    }
+
+    fn observe(&self, stats: &PairStats) -> StepObservables {
+        let st = &self.state;
+        let n = st.x.len();
+        let mut kinetic = [0.0; 3];
+        let mut rot = 0.0;
+        for k in 0..n {
+            kinetic[0] += st.vx[k] * st.vx[k];
+            kinetic[1] += st.vx[k] * st.vy[k];
+            kinetic[2] += st.vy[k] * st.vy[k];
+            rot += st.omega[k] * st.omega[k];
+        }
+        // 2D cell of thickness d: volume L² (d = 1).
+        let inv_volume = 1.0 / (st.side * st.side);
+        StepObservables {
+            time: st.step as f64 * self.dt,
+            density: schedule::density_of(n, st.side),
+            side: st.side,
+            stress: stats.virial.map(|v| v * inv_volume),
+            kinetic_stress: kinetic.map(|v| v * inv_volume),
+            coordination: 2.0 * stats.contacts as f64 / n as f64,
+            bonds: stats.bonds as f64,
+            kinetic_energy: 0.5 * (kinetic[0] + kinetic[2]),
+            rotational_energy: 0.5 * INERTIA * rot,
+            max_overlap: stats.max_overlap,
+        }
+    }
+
+    fn check_stability(&self, stats: &PairStats, obs: &StepObservables) -> Result<(), EngineError> {
+        let st = &self.state;
+        let limits = &self.params.protocol.limits;
+        let energy = obs.kinetic_energy + obs.rotational_energy;
+        let n = st.x.len();
+        let instability =
+            |quantity: &'static str, value: f64, limit: f64, particles: Vec<usize>| {
+                Err(EngineError::Instability {
+                    step: st.step,
+                    phase: st.phase,
+                    quantity,
+                    value,
+                    limit,
+                    particles,
+                })
+            };
+        if !energy.is_finite() || !obs.stress.iter().all(|v| v.is_finite()) {
+            let bad: Vec<usize> = (0..n)
+                .filter(|&k| {
+                    ![
+                        st.x[k],
+                        st.y[k],
+                        st.vx[k],
+                        st.vy[k],
+                        st.omega[k],
+                        st.fx[k],
+                        st.fy[k],
+                        st.torque[k],
+                    ]
+                    .iter()
+                    .all(|v| v.is_finite())
+                })
+                .take(8)
+                .collect();
+            return instability("non-finite state", f64::NAN, f64::NAN, bad);
+        }
+        if stats.max_overlap > limits.max_overlap_d {
+            let pair = self.deepest_pair();
+            return instability("overlap h/d", stats.max_overlap, limits.max_overlap_d, pair);
+        }
+        if energy / n as f64 > limits.max_kinetic_energy {
+            let fastest = (0..n)
+                .max_by(|&a, &b| {
+                    let ea = st.vx[a].powi(2) + st.vy[a].powi(2);
+                    let eb = st.vx[b].powi(2) + st.vy[b].powi(2);
+                    ea.total_cmp(&eb)
+                })
+                .unwrap_or(0);
+            return instability(
+                "kinetic energy per particle (E d^3)",
+                energy / n as f64,
+                limits.max_kinetic_energy,
+                vec![fastest],
+            );
+        }
+        Ok(())
+    }
+
+    /// The pair with the largest overlap (for error reports).
+    fn deepest_pair(&self) -> Vec<usize> {
+        let st = &self.state;
+        let p = &st.pairs;
+        let mut best = (f64::NEG_INFINITY, 0, 0);
+        for k in 0..p.len() {
+            let (i, j) = (p.i[k] as usize, p.j[k] as usize);
+            let dx = st.x[j] - st.x[i] + p.image_x[k] * st.side;
+            let dy = st.y[j] - st.y[i] + p.image_y[k] * st.side;
+            let h = 1.0 - (dx * dx + dy * dy).sqrt();
+            if h > best.0 {
+                best = (h, i, j);
+            }
+        }
+        vec![best.1, best.2]
+    }
+
+    /// Potential energy of the conservative laws (Hertz and Hamaker), E d³.
+    /// Bond and friction springs are not included.
+    pub fn potential_energy(&self) -> f64 {
+        let st = &self.state;
+        let c = &self.coefficients;
+        let p = &st.pairs;
+        let mut e = 0.0;
+        for k in 0..p.len() {
+            let (i, j) = (p.i[k] as usize, p.j[k] as usize);
+            let dx = st.x[j] - st.x[i] + p.image_x[k] * st.side;
+            let dy = st.y[j] - st.y[i] + p.image_y[k] * st.side;
+            let r = (dx * dx + dy * dy).sqrt();
+            if r >= c.cutoff {
+                continue;
+            }
+            if c.laws.elastic {
+                e += c.hertz.energy(1.0 - r);
+            }
+            if c.laws.hamaker {
+                e += c.hamaker.energy(r);
+            }
+        }
+        e
+    }
+
+    /// Translational + rotational kinetic energy at full-step velocities, E d³.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.state.last.kinetic_energy + self.state.last.rotational_energy
+    }
+
+    /// Total linear momentum (reduced units, m = 1).
+    pub fn momentum(&self) -> [f64; 2] {
+        [self.state.vx.iter().sum(), self.state.vy.iter().sum()]
+    }
+
+    /// Forces on every particle recomputed from the current state with the
+    /// Verlet list (`all_pairs = false`) or with a brute-force list of all
+    /// pairs in range carrying the same history (`all_pairs = true`); the state
+    /// is not changed. For testing the neighbour search.
+    pub fn forces_with(&self, all_pairs: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let st = &self.state;
+        let n = st.x.len();
+        let mut pairs = if all_pairs {
+            let mut list = PairList::default();
+            let (mut x, mut y) = (st.x.clone(), st.y.clone());
+            // All pairs within the list range, history from the Verlet list.
+            let mut all = NeighborSearch::default();
+            // A range of half the cell catches every pair that can interact.
+            all.rebuild(&mut x, &mut y, st.side, 0.5 * st.side, &mut list);
+            let mut lookup = std::collections::HashMap::new();
+            for k in 0..st.pairs.len() {
+                lookup.insert((st.pairs.i[k], st.pairs.j[k]), k);
+            }
+            for k in 0..list.len() {
+                // Images refer to the wrapped copy: recompute them for the unwrapped state.
+                let (i, j) = (list.i[k] as usize, list.j[k] as usize);
+                let (_, kx) = nearest_image(st.x[j] - st.x[i], st.side);
+                let (_, ky) = nearest_image(st.y[j] - st.y[i], st.side);
+                list.image_x[k] = kx;
+                list.image_y[k] = ky;
+                if let Some(&q) = lookup.get(&(list.i[k], list.j[k])) {
+                    list.tangential[k] = st.pairs.tangential[q];
+                    list.bond[k] = st.pairs.bond[q];
+                    list.rotation[k] = st.pairs.rotation[q];
+                }
+            }
+            list
+        } else {
+            st.pairs.clone()
+        };
+        let (mut fx, mut fy, mut tq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        forces::compute(
+            &self.coefficients,
+            self.dt,
+            0.0,
+            st.side,
+            &Kinematics {
+                x: &st.x,
+                y: &st.y,
+                vx: &st.vx,
+                vy: &st.vy,
+                omega: &st.omega,
+            },
+            &mut pairs,
+            &mut Loads {
+                fx: &mut fx,
+                fy: &mut fy,
+                torque: &mut tq,
+            },
+        );
+        (fx, fy, tq)
+    }
+
+    /// The whole state as bytes: magic, the hash of the parameters, the state.
+    pub fn checkpoint(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(64 + 200 * self.state.x.len());
+        out.extend_from_slice(CHECKPOINT_MAGIC);
+        out.extend_from_slice(params_hash(&self.params).as_bytes());
+        let body = bincode::serde::encode_to_vec(&self.state, bincode::config::standard())
+            .expect("state serialises");
+        out.extend_from_slice(&body);
+        out
+    }
+
+    /// Continue a job from a checkpoint made with the same parameters.
+    pub fn restore(params: &JobParams, bytes: &[u8]) -> Result<Self, EngineError> {
+        let bad = |why: &str| EngineError::Checkpoint(why.to_string());
+        if bytes.len() < 40 || &bytes[..8] != CHECKPOINT_MAGIC {
+            return Err(bad("not a sweep checkpoint (bad magic or too short)"));
+        }
+        if bytes[8..40] != *params_hash(params).as_bytes() {
+            return Err(bad("checkpoint belongs to other parameters"));
+        }
+        let (state, used): (State, usize) =
+            bincode::serde::decode_from_slice(&bytes[40..], bincode::config::standard())
+                .map_err(|e| EngineError::Checkpoint(format!("corrupt checkpoint: {e}")))?;
+        if used != bytes.len() - 40 {
+            return Err(bad("corrupt checkpoint: trailing bytes"));
+        }
+        let n = params.particles;
+        let lengths = [
+            &state.x,
+            &state.y,
+            &state.vx,
+            &state.vy,
+            &state.angle,
+            &state.omega,
+            &state.fx,
+            &state.fy,
+            &state.torque,
+            &state.build_x,
+            &state.build_y,
+        ];
+        if lengths.iter().any(|v| v.len() != n) {
+            return Err(bad(
+                "corrupt checkpoint: arrays do not match the particle count",
+            ));
+        }
+        Self::assemble(params, state)
+    }
+
+    /// BLAKE3 hash of the serialised state: equal hashes, identical trajectories.
+    pub fn state_hash(&self) -> String {
+        let body = bincode::serde::encode_to_vec(&self.state, bincode::config::standard())
+            .expect("state serialises");
+        blake3::hash(&body).to_hex().to_string()
+    }
+}
+
+/// Hash of a job's parameters (canonical JSON of the struct).
+pub fn params_hash(params: &JobParams) -> blake3::Hash {
+    blake3::hash(&serde_json::to_vec(params).expect("params serialise"))
+}

@@ -1,0 +1,7 @@
+//! sweep: a parameter-sweep ensemble orchestrator with an embedded 2D
+//! discrete-element engine for the high-speed compaction of nanopowders.
+//!
+//! Modules: [`engine`] (the physics, no I/O), [`cli`] (the command line).
+
+pub mod cli;
+pub mod engine;

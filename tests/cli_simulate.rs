@@ -1,0 +1,119 @@
+//! `sweep simulate` end to end: the real binary, real files.
+
+use assert_cmd::Command;
+
+fn simulate(args: &[&str]) -> std::process::Output {
+    Command::cargo_bin("sweep")
+        .unwrap()
+        .arg("simulate")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+const SHORT: &[&str] = &[
+    "--rate",
+    "v1",
+    "--seed",
+    "1",
+    "--particles",
+    "150",
+    "--pre-relax-ns",
+    "0.3",
+    "--post-relax-ns",
+    "0.3",
+];
+
+#[test]
+fn simulate_reaches_the_target_and_reports_pressures() {
+    let out = simulate(SHORT);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("final density: 0.950000"), "{text}");
+    for label in [
+        "pressure at the end of compression:",
+        "pressure at the end of relaxation:",
+    ] {
+        let line = text.lines().find(|l| l.starts_with(label)).expect(label);
+        let value: f64 = line[label.len()..]
+            .trim()
+            .trim_end_matches("MPa")
+            .trim()
+            .parse()
+            .unwrap();
+        assert!(value.is_finite() && value > 0.0, "{line}");
+    }
+    for label in [
+        "steps:",
+        "wall time:",
+        "ns per particle-step",
+        "coordination number:",
+        "bonds:",
+    ] {
+        assert!(text.contains(label), "missing {label}: {text}");
+    }
+}
+
+#[test]
+fn same_command_twice_writes_byte_identical_trajectories() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.csv");
+    let b = dir.path().join("b.csv");
+    for path in [&a, &b] {
+        let mut args = SHORT.to_vec();
+        let p = path.to_str().unwrap();
+        args.extend(["--out", p]);
+        let out = simulate(&args);
+        assert!(out.status.success());
+    }
+    let (a, b) = (std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+    assert!(a.len() > 1000);
+    assert_eq!(a, b);
+    let text = String::from_utf8(a).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(header.starts_with("step,phase,time_ns"));
+    let rows = text.lines().count() - 1;
+    assert!(rows > 400, "{rows} samples");
+    for phase in ["pre_relax", "compression", "post_relax"] {
+        assert!(text.contains(phase));
+    }
+}
+
+#[test]
+fn law_switches_change_the_scene() {
+    let mut args = SHORT.to_vec();
+    args.extend(["--no-hamaker", "--no-bonds", "--no-viscous"]);
+    let out = simulate(&args);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("laws elastic+friction"), "{text}");
+    assert!(text.contains("bonds: 0"), "{text}");
+}
+
+#[test]
+fn bad_arguments_get_clear_errors() {
+    let out = simulate(&["--rate", "v9"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("--rate") && err.contains("v1") && err.contains("v9"),
+        "{err}"
+    );
+
+    let out = simulate(&["--strain-per-step", "-1e-7"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("strain_per_step") && err.contains("-0.0000001"),
+        "{err}"
+    );
+
+    let out = simulate(&["--rate", "v1", "--dt-factor", "0"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("dt_factor"), "{err}");
+}

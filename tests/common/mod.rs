@@ -1,0 +1,33 @@
+//! Shared helpers of the integration tests: short protocols that still run every phase.
+
+#![allow(dead_code)]
+
+use sweep::engine::{JobParams, Sample, Simulation};
+
+/// A short job of `particles` particles: 0.2 ns of pre-relaxation, compression
+/// 0.5 → 0.8 at ε = 1e−4 per step (≈ 2,300 steps), 0.2 ns of post-relaxation.
+pub fn short_job(particles: usize, seed: u64) -> JobParams {
+    let mut job = JobParams::study(1e-4, seed);
+    job.particles = particles;
+    job.protocol.pre_relax_ns = 0.2;
+    job.protocol.post_relax_ns = 0.2;
+    job.protocol.target_density = 0.8;
+    job.protocol.sampling.pre_relax_interval_ns = 0.02;
+    job.protocol.sampling.density_step = 0.01;
+    job.protocol.sampling.post_relax_first_ns = 0.005;
+    job.protocol.sampling.post_relax_per_decade = 10;
+    job
+}
+
+/// Run a job to the end; samples and the final state hash.
+pub fn run_to_end(job: &JobParams) -> (Vec<Sample>, String) {
+    let mut sim = Simulation::new(job).expect("job starts");
+    let mut samples = Vec::new();
+    sim.run_to_end(&mut samples).expect("job runs");
+    (samples, sim.state_hash())
+}
+
+/// Bitwise equality of two sample lists (f64 compared by bits).
+pub fn same_samples(a: &[Sample], b: &[Sample]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.csv_row() == y.csv_row())
+}
