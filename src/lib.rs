@@ -5,3 +5,6 @@
 
 pub mod cli;
 pub mod engine;
+pub mod runner;
+pub mod store;
+pub mod sweep;

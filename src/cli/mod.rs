@@ -1,6 +1,8 @@
 //! Command-line interface: clap arguments (validation only) turned into
 //! resolved settings for the library.
 
+pub mod campaign;
+pub mod query;
 pub mod simulate;
 
 use clap::{Parser, Subcommand};
@@ -18,11 +20,24 @@ pub enum Command {
     /// Run one job (one rate, one seed) from the initial structure to the end
     /// of the post-compression relaxation.
     Simulate(simulate::SimulateArgs),
+    /// Show the jobs of a sweep spec, their cost and an estimated wall time.
+    Plan(campaign::PlanArgs),
+    /// Run (or resume) every unfinished job of a sweep spec, results in SQLite.
+    Run(campaign::RunArgs),
+    /// Progress of the campaigns in a database, and their failures.
+    Status(campaign::StatusArgs),
+    /// Run SQL on a campaign database, read-only.
+    Query(query::QueryArgs),
 }
 
-/// Run the parsed command; the exit code is decided by `main`.
-pub fn run(cli: Cli) -> anyhow::Result<()> {
+/// Run the parsed command and decide the exit code.
+pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
+    let ok = |r: anyhow::Result<()>| r.map(|()| std::process::ExitCode::SUCCESS);
     match cli.command {
-        Command::Simulate(args) => simulate::run(&args),
+        Command::Simulate(args) => ok(simulate::run(&args)),
+        Command::Plan(args) => ok(campaign::plan(&args)),
+        Command::Run(args) => campaign::run(&args),
+        Command::Status(args) => ok(campaign::status(&args)),
+        Command::Query(args) => ok(query::run(&args)),
     }
 }

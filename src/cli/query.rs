@@ -1,0 +1,150 @@
+//! `sweep query`: SQL on a read-only connection (SQLite refuses any write).
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use rusqlite::types::ValueRef;
+
+use crate::store::Store;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Table,
+    Csv,
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct QueryArgs {
+    /// The SQL to run, e.g. "SELECT * FROM progress".
+    pub sql: String,
+    /// Database (default: the most recently written results/*.sqlite).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+}
+
+fn text(v: ValueRef) -> String {
+    match v {
+        ValueRef::Null => String::new(),
+        ValueRef::Integer(i) => i.to_string(),
+        ValueRef::Real(f) => f.to_string(),
+        ValueRef::Text(t) => String::from_utf8_lossy(t).into_owned(),
+        ValueRef::Blob(b) => format!("<{} bytes>", b.len()),
+    }
+}
+
+fn json(v: ValueRef) -> serde_json::Value {
+    match v {
+        ValueRef::Null => serde_json::Value::Null,
+        ValueRef::Integer(i) => i.into(),
+        ValueRef::Real(f) => {
+            serde_json::Number::from_f64(f).map_or(serde_json::Value::Null, Into::into)
+        }
+        ValueRef::Text(t) => String::from_utf8_lossy(t).into_owned().into(),
+        ValueRef::Blob(b) => format!("<{} bytes>", b.len()).into(),
+    }
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
+    let db = super::campaign::resolve_db(&args.db)?;
+    let store = Store::open_read_only(&db)?;
+    let conn = store.connection();
+    let mut st = conn
+        .prepare(&args.sql)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", db.display()))?;
+    let names: Vec<String> = st.column_names().map(|s| s.to_string()).collect();
+    let mut rows = st.query([])?;
+    let mut out = std::io::stdout().lock();
+    match args.format {
+        Format::Csv => {
+            writeln!(
+                out,
+                "{}",
+                names
+                    .iter()
+                    .map(|n| csv_field(n))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )?;
+            while let Some(r) = rows.next()? {
+                let fields: Vec<String> = (0..names.len())
+                    .map(|k| csv_field(&text(r.get_ref_unwrap(k))))
+                    .collect();
+                writeln!(out, "{}", fields.join(","))?;
+            }
+        }
+        Format::Json => {
+            let mut all = Vec::new();
+            while let Some(r) = rows.next()? {
+                let mut obj = serde_json::Map::new();
+                for (k, n) in names.iter().enumerate() {
+                    obj.insert(n.clone(), json(r.get_ref_unwrap(k)));
+                }
+                all.push(serde_json::Value::Object(obj));
+            }
+            writeln!(out, "{}", serde_json::to_string_pretty(&all)?)?;
+        }
+        Format::Table => {
+            let mut table: Vec<Vec<String>> = Vec::new();
+            while let Some(r) = rows.next()? {
+                table.push(
+                    (0..names.len())
+                        .map(|k| text(r.get_ref_unwrap(k)))
+                        .collect(),
+                );
+            }
+            let widths: Vec<usize> = (0..names.len())
+                .map(|k| {
+                    table
+                        .iter()
+                        .map(|row| row[k].chars().count())
+                        .chain([names[k].chars().count()])
+                        .max()
+                        .unwrap_or(0)
+                })
+                .collect();
+            let line = |cells: &[String]| {
+                cells
+                    .iter()
+                    .zip(&widths)
+                    .map(|(c, w)| format!("{c:<w$}"))
+                    .collect::<Vec<_>>()
+                    .join("  ")
+                    .trim_end()
+                    .to_string()
+            };
+            writeln!(out, "{}", line(&names))?;
+            writeln!(
+                out,
+                "{}",
+                widths
+                    .iter()
+                    .map(|w| "-".repeat(*w))
+                    .collect::<Vec<_>>()
+                    .join("  ")
+            )?;
+            for row in &table {
+                writeln!(out, "{}", line(row))?;
+            }
+            writeln!(
+                out,
+                "({} row{})",
+                table.len(),
+                if table.len() == 1 { "" } else { "s" }
+            )?;
+        }
+    }
+    Ok(())
+}

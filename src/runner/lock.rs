@@ -1,0 +1,63 @@
+//! One writer per database: an exclusive OS lock on `<db>.lock`, held for the
+//! whole run and released by the OS when the process ends, even by SIGKILL.
+
+use std::fs::{File, OpenOptions};
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum LockError {
+    #[error("{path}: another `sweep run` is writing to this database (pid {pid}); wait for it, or stop it, then run again")]
+    Busy { path: PathBuf, pid: String },
+    #[error("{path}: cannot create lock file: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// The held lock; dropping it releases the database.
+pub struct CampaignLock {
+    _file: File,
+}
+
+impl CampaignLock {
+    pub fn acquire(db: &Path) -> Result<CampaignLock, LockError> {
+        let mut name = db.as_os_str().to_owned();
+        name.push(".lock");
+        let path = PathBuf::from(name);
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| LockError::Io {
+                path: path.clone(),
+                source,
+            })?;
+        }
+        let file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|source| LockError::Io {
+                path: path.clone(),
+                source,
+            })?;
+        match file.try_lock() {
+            Ok(()) => {
+                use std::io::{Seek, Write};
+                let mut f = &file;
+                let _ = f.set_len(0);
+                let _ = f.seek(std::io::SeekFrom::Start(0));
+                let _ = write!(f, "{}", std::process::id());
+                Ok(CampaignLock { _file: file })
+            }
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let pid = std::fs::read_to_string(&path).unwrap_or_default();
+                Err(LockError::Busy {
+                    path: db.to_path_buf(),
+                    pid: pid.trim().to_string(),
+                })
+            }
+            Err(std::fs::TryLockError::Error(source)) => Err(LockError::Io { path, source }),
+        }
+    }
+}

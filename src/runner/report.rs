@@ -1,0 +1,260 @@
+//! Reporters of campaign events: progress bars on a terminal, log lines
+//! otherwise (one per finished job and checkpoint, and a periodic summary).
+
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::Event;
+use crate::sweep::Campaign;
+
+/// Human-readable duration: `1h02m`, `3m05s`, `12.3s`.
+pub fn human_duration(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "?".into();
+    }
+    let s = seconds.max(0.0);
+    if s < 60.0 {
+        format!("{s:.1}s")
+    } else if s < 3600.0 {
+        format!("{}m{:02}s", (s / 60.0) as u64, (s % 60.0) as u64)
+    } else {
+        format!(
+            "{}h{:02}m",
+            (s / 3600.0) as u64,
+            ((s % 3600.0) / 60.0) as u64
+        )
+    }
+}
+
+/// Consumes events and shows them: bars on a terminal, lines elsewhere.
+pub struct Reporter<'a> {
+    campaign: &'a Campaign,
+    bars: Option<Bars>,
+    started: Instant,
+    last_summary: Instant,
+    summary_every: Duration,
+    total_cost: f64,
+    done_cost: f64,
+    /// Progress (in particle-steps) of each running job.
+    running: BTreeMap<usize, f64>,
+    finished: usize,
+    failed: usize,
+    to_run: usize,
+}
+
+struct Bars {
+    multi: MultiProgress,
+    campaign: ProgressBar,
+    jobs: BTreeMap<usize, ProgressBar>,
+}
+
+/// Work is counted in units of 1e6 particle-steps on the bars.
+const UNIT: f64 = 1e6;
+
+impl<'a> Reporter<'a> {
+    /// `terminal`: draw bars (else print log lines to stderr).
+    pub fn new(campaign: &'a Campaign, terminal: bool) -> Self {
+        let total_cost = campaign.cost();
+        let bars = terminal.then(|| {
+            let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
+            let bar = multi.add(ProgressBar::new((total_cost / UNIT).ceil() as u64));
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{prefix} [{bar:40}] {percent:>3}% {elapsed_precise} eta {eta_precise} {msg}",
+                )
+                .expect("template")
+                .progress_chars("=> "),
+            );
+            bar.set_prefix(campaign.spec.name.clone());
+            Bars {
+                multi,
+                campaign: bar,
+                jobs: BTreeMap::new(),
+            }
+        });
+        Reporter {
+            campaign,
+            bars,
+            started: Instant::now(),
+            last_summary: Instant::now(),
+            summary_every: Duration::from_secs(30),
+            total_cost,
+            done_cost: 0.0,
+            running: BTreeMap::new(),
+            finished: 0,
+            failed: 0,
+            to_run: 0,
+        }
+    }
+
+    fn label(&self, index: usize) -> String {
+        let j = &self.campaign.jobs[index];
+        format!("{} seed {}", j.rate, j.seed)
+    }
+
+    fn work_done(&self) -> f64 {
+        self.done_cost + self.running.values().sum::<f64>()
+    }
+
+    fn line(&self, text: String) {
+        match &self.bars {
+            Some(b) => {
+                let _ = b.multi.println(text);
+            }
+            None => eprintln!("{text}"),
+        }
+    }
+
+    pub fn handle(&mut self, ev: &Event) {
+        match ev {
+            Event::CampaignStarted {
+                jobs,
+                to_run,
+                already_done,
+                skipped_failed,
+                workers,
+                done_cost,
+                partial_cost,
+            } => {
+                self.done_cost = *done_cost + *partial_cost;
+                self.to_run = *to_run;
+                let mut text = format!(
+                    "{}: {jobs} jobs, {already_done} already done, {to_run} to run on {workers} worker(s)",
+                    self.campaign.spec.name
+                );
+                if *skipped_failed > 0 {
+                    text.push_str(&format!(
+                        ", {skipped_failed} failed skipped (--retry-failed runs them)"
+                    ));
+                }
+                self.line(text);
+                if let Some(b) = &self.bars {
+                    b.campaign.set_position((self.done_cost / UNIT) as u64);
+                    b.campaign.reset_eta();
+                }
+            }
+            Event::JobStarted { index, resumed_at } => {
+                let j = &self.campaign.jobs[*index];
+                let frac = resumed_at.map_or(0.0, |s| s as f64 / j.total_steps.max(1) as f64);
+                self.done_cost -= frac * j.cost;
+                self.running.insert(*index, frac * j.cost);
+                if let Some(b) = &mut self.bars {
+                    let bar = b.multi.add(ProgressBar::new_spinner());
+                    bar.set_style(
+                        ProgressStyle::with_template("  {prefix:>14} {msg}").expect("template"),
+                    );
+                    bar.set_prefix(format!("{} seed {}", j.rate, j.seed));
+                    bar.set_message(match resumed_at {
+                        Some(s) => format!("resumed at step {s}"),
+                        None => "starting".into(),
+                    });
+                    b.jobs.insert(*index, bar);
+                } else if let Some(step) = resumed_at {
+                    eprintln!("resume {} at step {step}", self.label(*index));
+                }
+            }
+            Event::JobProgress {
+                index,
+                step,
+                total_steps,
+                phase,
+                density,
+                pressure_mpa,
+                steps_per_second,
+            } => {
+                let j = &self.campaign.jobs[*index];
+                self.running
+                    .insert(*index, j.cost * *step as f64 / (*total_steps).max(1) as f64);
+                let work = self.work_done();
+                if let Some(b) = &self.bars {
+                    if let Some(bar) = b.jobs.get(index) {
+                        bar.set_message(format!(
+                            "{phase:<11} ρ={density:.4} p={pressure_mpa:>9.2} MPa {:>7.0} steps/s {:>5.1}%",
+                            steps_per_second,
+                            100.0 * *step as f64 / (*total_steps).max(1) as f64
+                        ));
+                    }
+                    b.campaign.set_position((work / UNIT) as u64);
+                }
+                self.maybe_summary();
+            }
+            Event::JobCheckpointed { index, step } => {
+                if self.bars.is_none() {
+                    eprintln!("checkpoint {} at step {step}", self.label(*index));
+                }
+            }
+            Event::JobFinished {
+                index,
+                wall_seconds,
+                steps,
+            } => {
+                let j = &self.campaign.jobs[*index];
+                self.running.remove(index);
+                self.done_cost += j.cost;
+                self.finished += 1;
+                self.remove_bar(*index);
+                self.line(format!(
+                    "done {} ({} steps) in {} [{}/{}]",
+                    self.label(*index),
+                    steps,
+                    human_duration(*wall_seconds),
+                    self.finished + self.failed,
+                    self.to_run
+                ));
+            }
+            Event::JobFailed { index, error } => {
+                self.running.remove(index);
+                self.failed += 1;
+                self.remove_bar(*index);
+                self.line(format!("FAILED {}: {error}", self.label(*index)));
+            }
+            Event::JobInterrupted { index, step } => {
+                self.running.remove(index);
+                self.remove_bar(*index);
+                self.line(format!(
+                    "checkpointed {} at step {step} (interrupted)",
+                    self.label(*index)
+                ));
+            }
+            Event::StoreFailed { message } => {
+                self.line(format!("database error, stopping: {message}"));
+            }
+            Event::CampaignFinished => {
+                if let Some(b) = &self.bars {
+                    b.campaign.finish_and_clear();
+                }
+            }
+        }
+    }
+
+    fn remove_bar(&mut self, index: usize) {
+        if let Some(b) = &mut self.bars {
+            if let Some(bar) = b.jobs.remove(&index) {
+                bar.finish_and_clear();
+                b.multi.remove(&bar);
+            }
+        }
+    }
+
+    /// Without bars, a summary line every 30 s.
+    fn maybe_summary(&mut self) {
+        if self.bars.is_some() || self.last_summary.elapsed() < self.summary_every {
+            return;
+        }
+        self.last_summary = Instant::now();
+        let work = self.work_done();
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let fraction = work / self.total_cost.max(1.0);
+        eprintln!(
+            "progress: {}/{} jobs finished, {} running, {} failed, work {:.1}%, elapsed {}",
+            self.finished,
+            self.to_run,
+            self.running.len(),
+            self.failed,
+            100.0 * fraction,
+            human_duration(elapsed)
+        );
+    }
+}

@@ -1,0 +1,242 @@
+//! The worker loop (one job at a time, checkpointing as it goes) and the
+//! writer loop (the only owner of the read-write SQLite connection).
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::{Receiver, Sender};
+
+use super::{host_name, DbMsg, Event, Task};
+use crate::engine::{EngineError, Simulation};
+use crate::store::Store;
+
+/// Particle-steps per call to `Simulation::run`: about 0.1 s of work, so that
+/// stop requests and checkpoint deadlines are noticed promptly.
+const CHUNK_PARTICLE_STEPS: u64 = 2_000_000;
+
+pub(crate) fn worker_loop(
+    db: &Path,
+    queue: Receiver<Task>,
+    db_tx: Sender<DbMsg>,
+    ev_tx: Sender<Event>,
+    stop: Arc<AtomicBool>,
+    every: Duration,
+) {
+    let reader = match Store::open_read_only(db) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = ev_tx.send(Event::StoreFailed {
+                message: e.to_string(),
+            });
+            return;
+        }
+    };
+    while !stop.load(Ordering::SeqCst) {
+        let Ok(task) = queue.recv() else { break };
+        let index = task.index;
+        let id = task.job.id.clone();
+        let started = Instant::now();
+        let outcome = catch_unwind(AssertUnwindSafe(|| {
+            run_job(&reader, &task, &db_tx, &ev_tx, &stop, every)
+        }));
+        let error = match outcome {
+            Ok(Ok(())) => None,
+            Ok(Err(e)) => Some(e),
+            Err(panic) => Some(format!(
+                "panic: {}",
+                panic
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_else(|| "(no message)".into())
+            )),
+        };
+        if let Some(error) = error {
+            let _ = db_tx.send(DbMsg::Fail {
+                index,
+                id,
+                error,
+                wall: started.elapsed().as_secs_f64(),
+            });
+        }
+    }
+}
+
+/// Run one job to its end, or until a stop request; Err is the job's failure.
+fn run_job(
+    reader: &Store,
+    task: &Task,
+    db_tx: &Sender<DbMsg>,
+    ev_tx: &Sender<Event>,
+    stop: &AtomicBool,
+    every: Duration,
+) -> Result<(), String> {
+    let job = &task.job;
+    let mut clock = Instant::now();
+    let job_started = clock;
+    let checkpoint = reader.checkpoint(&job.id).map_err(|e| e.to_string())?;
+    let (mut sim, resumed_at) = match checkpoint {
+        Some((step, bytes)) => (
+            Simulation::restore(&job.params, &bytes).map_err(|e| e.to_string())?,
+            Some(step),
+        ),
+        None => (
+            Simulation::new(&job.params).map_err(|e| e.to_string())?,
+            None,
+        ),
+    };
+    let _ = db_tx.send(DbMsg::Start {
+        id: job.id.clone(),
+        new_attempt: task.new_attempt,
+    });
+    let _ = ev_tx.send(Event::JobStarted {
+        index: task.index,
+        resumed_at,
+    });
+    let chunk = (CHUNK_PARTICLE_STEPS / job.params.particles.max(1) as u64).max(50);
+    let total = sim.plan().total_steps();
+    let mut samples = Vec::new();
+    let mut last_checkpoint = Instant::now();
+    let take_wall = |clock: &mut Instant| {
+        let now = Instant::now();
+        let w = now.duration_since(*clock).as_secs_f64();
+        *clock = now;
+        w
+    };
+    loop {
+        if stop.load(Ordering::SeqCst) {
+            let step = sim.state().step;
+            let _ = db_tx.send(DbMsg::Checkpoint {
+                index: task.index,
+                id: job.id.clone(),
+                samples: std::mem::take(&mut samples),
+                step,
+                phase: sim.phase().name(),
+                bytes: sim.checkpoint(),
+                wall: take_wall(&mut clock),
+                interrupted: true,
+            });
+            return Ok(());
+        }
+        let t0 = Instant::now();
+        let status = sim
+            .run(chunk, &mut samples)
+            .map_err(|e: EngineError| e.to_string())?;
+        let dt = t0.elapsed().as_secs_f64();
+        let obs = sim.last_observables();
+        let _ = ev_tx.send(Event::JobProgress {
+            index: task.index,
+            step: sim.state().step,
+            total_steps: total,
+            phase: sim.phase().name(),
+            density: obs.density,
+            pressure_mpa: sim.units().stress_to_mpa(obs.pressure()),
+            steps_per_second: status.steps as f64 / dt.max(1e-9),
+        });
+        if sim.is_done() {
+            let _ = db_tx.send(DbMsg::Finish {
+                index: task.index,
+                id: job.id.clone(),
+                samples: std::mem::take(&mut samples),
+                step: sim.state().step,
+                bytes: sim.checkpoint(),
+                wall: take_wall(&mut clock),
+                run_wall: job_started.elapsed().as_secs_f64(),
+            });
+            return Ok(());
+        }
+        if status.phase_ended || last_checkpoint.elapsed() >= every {
+            let _ = db_tx.send(DbMsg::Checkpoint {
+                index: task.index,
+                id: job.id.clone(),
+                samples: std::mem::take(&mut samples),
+                step: sim.state().step,
+                phase: sim.phase().name(),
+                bytes: sim.checkpoint(),
+                wall: take_wall(&mut clock),
+                interrupted: false,
+            });
+            last_checkpoint = Instant::now();
+        }
+    }
+}
+
+/// Commit every message in order; report each after it is durable in the
+/// database. Stops at the first database error (reported as StoreFailed).
+pub(crate) fn writer_loop(
+    mut store: Store,
+    rx: Receiver<DbMsg>,
+    ev_tx: Sender<Event>,
+) -> Result<(), String> {
+    let host = host_name();
+    for msg in rx.iter() {
+        let (result, event) = match msg {
+            DbMsg::Start { id, new_attempt } => (store.mark_running(&id, &host, new_attempt), None),
+            DbMsg::Checkpoint {
+                index,
+                id,
+                samples,
+                step,
+                phase,
+                bytes,
+                wall,
+                interrupted,
+            } => {
+                let r = store
+                    .commit_checkpoint(&id, &samples, step, phase, &bytes, wall)
+                    .and_then(|()| {
+                        if interrupted {
+                            store.mark_pending(&id)
+                        } else {
+                            Ok(())
+                        }
+                    });
+                let ev = if interrupted {
+                    Event::JobInterrupted { index, step }
+                } else {
+                    Event::JobCheckpointed { index, step }
+                };
+                (r, Some(ev))
+            }
+            DbMsg::Finish {
+                index,
+                id,
+                samples,
+                step,
+                bytes,
+                wall,
+                run_wall,
+            } => (
+                store.finish_job(&id, &samples, step, &bytes, wall),
+                Some(Event::JobFinished {
+                    index,
+                    wall_seconds: run_wall,
+                    steps: step,
+                }),
+            ),
+            DbMsg::Fail {
+                index,
+                id,
+                error,
+                wall,
+            } => (
+                store.fail_job(&id, &error, wall),
+                Some(Event::JobFailed { index, error }),
+            ),
+        };
+        if let Err(e) = result {
+            let message = e.to_string();
+            let _ = ev_tx.send(Event::StoreFailed {
+                message: message.clone(),
+            });
+            return Err(message);
+        }
+        if let Some(ev) = event {
+            let _ = ev_tx.send(ev);
+        }
+    }
+    Ok(())
+}
