@@ -1,0 +1,156 @@
+//! Bad sweep specs get errors that name the file, the JSON path, what was
+//! expected and what was found; syntax errors give line and column. Each
+//! case runs the real binary on a real file.
+
+use assert_cmd::Command;
+
+/// Write `text` as a spec, run `sweep plan` on it, expect failure and every
+/// fragment of `expected` in the message.
+fn check(text: &str, expected: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.json");
+    std::fs::write(&path, text).unwrap();
+    let out = Command::cargo_bin("sweep")
+        .unwrap()
+        .args(["plan", "--no-calibrate"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "accepted: {text}");
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("bad.json"), "no file name in: {err}");
+    for e in expected {
+        assert!(err.contains(e), "missing {e:?} in: {err}");
+    }
+}
+
+const RATES: &str = r#""rates": [{"name": "v1", "strain_per_step": 1e-5, "seeds": 2}]"#;
+
+fn spec(body: &str) -> String {
+    format!(r#"{{"name": "t", "particles": 200, {body}}}"#)
+}
+
+#[test]
+fn poisson_ratio_outside_its_range() {
+    check(
+        &spec(&format!(
+            r#""model": {{"material": {{"poisson_ratio": 0.7}}}}, {RATES}"#
+        )),
+        &["model.material.poisson_ratio", "(-1, 0.5)", "0.7"],
+    );
+}
+
+#[test]
+fn negative_strain() {
+    check(
+        &spec(r#""rates": [{"name": "v1", "strain_per_step": 1e-5, "seeds": 2}, {"name": "v2", "strain_per_step": -1e-7, "seeds": 1}]"#),
+        &["rates[1].strain_per_step", "(0, 1e-2)", "-0.0000001"],
+    );
+}
+
+#[test]
+fn target_density_not_above_initial() {
+    check(
+        &spec(&format!(
+            r#""protocol": {{"initial_density": 0.5, "target_density": 0.45}}, {RATES}"#
+        )),
+        &["protocol.target_density", "above initial_density (0.5)", "0.45"],
+    );
+}
+
+#[test]
+fn unknown_field() {
+    check(
+        &spec(&format!(
+            r#""model": {{"laws": {{"hamaker": {{"constant": 1e-19}}}}}}, {RATES}"#
+        )),
+        &["model.laws.hamaker", "unknown field `constant`", "constant_j"],
+    );
+}
+
+#[test]
+fn unknown_top_level_field() {
+    check(
+        &spec(&format!(r#""ratez": [], {RATES}"#)),
+        &["unknown field `ratez`", "line 1"],
+    );
+}
+
+#[test]
+fn wrong_type() {
+    check(
+        &spec(r#""rates": [{"name": "v1", "strain_per_step": "fast", "seeds": 2}]"#),
+        &["rates[0].strain_per_step", "invalid type", "\"fast\""],
+    );
+}
+
+#[test]
+fn syntax_error_gives_line_and_column() {
+    check(
+        "{\n  \"name\": \"t\",\n  \"particles\": 200,,\n}",
+        &["line 3, column 20", "key must be a string"],
+    );
+}
+
+#[test]
+fn missing_field() {
+    check(
+        r#"{"name": "t", "rates": []}"#,
+        &["missing field `particles`"],
+    );
+}
+
+#[test]
+fn no_rates_and_zero_seeds_and_duplicates() {
+    check(&spec(r#""rates": []"#), &["rates", "at least one rate"]);
+    check(
+        &spec(r#""rates": [{"name": "v1", "strain_per_step": 1e-5, "seeds": 0}]"#),
+        &["rates[0].seeds", "got 0"],
+    );
+    check(
+        &spec(r#""rates": [{"name": "v1", "strain_per_step": 1e-5, "seeds": [3, 4, 3]}]"#),
+        &["rates[0].seeds[2]", "unique", "3 twice"],
+    );
+    check(
+        &spec(r#""rates": [{"name": "v1", "strain_per_step": 1e-5, "seeds": 1}, {"name": "v1", "strain_per_step": 1e-6, "seeds": 1}]"#),
+        &["rates[1].name", "unique", "\"v1\""],
+    );
+    check(
+        &spec(r#""rates": [{"name": "v1", "seeds": 1}]"#),
+        &["rates[0]", "strain_per_step or strain_rate_per_s"],
+    );
+}
+
+#[test]
+fn too_few_particles_for_the_cell() {
+    check(
+        &format!(r#"{{"name": "t", "particles": 10, {RATES}}}"#),
+        &["rates[0]", "twice the neighbour range"],
+    );
+}
+
+#[test]
+fn missing_file() {
+    let out = Command::cargo_bin("sweep")
+        .unwrap()
+        .args(["plan", "sweeps/does-not-exist.json"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("sweeps/does-not-exist.json") && err.contains("cannot read"), "{err}");
+}
+
+#[test]
+fn shipped_specs_are_valid() {
+    for (spec, jobs) in [("sweeps/paper.json", "291 jobs"), ("sweeps/smoke.json", "jobs")] {
+        let out = Command::cargo_bin("sweep")
+            .unwrap()
+            .args(["plan", "--no-calibrate", spec])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{spec}: {}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8(out.stdout).unwrap();
+        assert!(text.contains(jobs), "{text}");
+    }
+}
