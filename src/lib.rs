@@ -3,6 +3,7 @@
 //!
 //! Modules: [`engine`] (the physics, no I/O), [`cli`] (the command line).
 
+pub mod analysis;
 pub mod cli;
 pub mod engine;
 pub mod runner;

@@ -1,6 +1,7 @@
 //! Command-line interface: clap arguments (validation only) turned into
 //! resolved settings for the library.
 
+pub mod analyze;
 pub mod campaign;
 pub mod query;
 pub mod simulate;
@@ -28,6 +29,8 @@ pub enum Command {
     Status(campaign::StatusArgs),
     /// Run SQL on a campaign database, read-only.
     Query(query::QueryArgs),
+    /// Ensemble averages, the relaxation law, the rate law and the asymptote.
+    Analyze(analyze::AnalyzeArgs),
 }
 
 /// Run the parsed command and decide the exit code.
@@ -39,5 +42,6 @@ pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Run(args) => campaign::run(&args),
         Command::Status(args) => ok(campaign::status(&args)),
         Command::Query(args) => ok(query::run(&args)),
+        Command::Analyze(args) => ok(analyze::run(&args)),
     }
 }

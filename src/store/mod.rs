@@ -11,14 +11,17 @@ use std::path::{Path, PathBuf};
 use rusqlite::{params, Connection, OpenFlags, OptionalExtension};
 use rusqlite_migration::{Migrations, M};
 
+pub mod analysis;
+
 use crate::engine::{Sample, MODEL_VERSION};
 use crate::sweep::Campaign;
 
 /// The schema, applied in order at open; append-only.
 pub fn migrations() -> Migrations<'static> {
-    Migrations::new(vec![M::up(include_str!(
-        "../../migrations/0001_initial.sql"
-    ))])
+    Migrations::new(vec![
+        M::up(include_str!("../../migrations/0001_initial.sql")),
+        M::up(include_str!("../../migrations/0002_analysis.sql")),
+    ])
 }
 
 #[derive(Debug, thiserror::Error)]

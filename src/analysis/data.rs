@@ -1,0 +1,44 @@
+//! The input of the analysis: the finished jobs of a campaign, rate by rate
+//! (read from the store by `store::analysis`, or built by hand in tests).
+
+use serde::{Deserialize, Serialize};
+
+use crate::engine::params::ModelParams;
+
+/// One finished job's curves.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct JobCurves {
+    pub seed: u64,
+    /// Compression samples: density, pressure (MPa), coordination; density increasing.
+    pub compression: Vec<(f64, f64, f64)>,
+    /// Post-relaxation samples: time since the end of compression (ns), pressure (MPa).
+    pub relaxation: Vec<(f64, f64)>,
+    /// Every sample: time since the start (ns), phase name, pressure (MPa).
+    pub timeline: Vec<(f64, String, f64)>,
+}
+
+/// The finished jobs of one rate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RateData {
+    pub name: String,
+    pub strain_per_step: f64,
+    /// v = 2ε/dt, 1/s.
+    pub strain_rate_per_s: f64,
+    /// Jobs of this rate in the campaign (finished or not).
+    pub jobs_expected: usize,
+    pub jobs: Vec<JobCurves>,
+}
+
+/// A campaign's data for the analysis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CampaignData {
+    pub campaign: String,
+    pub initial_density: f64,
+    pub target_density: f64,
+    /// Density step of the compression sampling (the common grid's spacing).
+    pub density_step: f64,
+    /// The model of the jobs (the asymptote uses its normal force law).
+    pub model: ModelParams,
+    /// Rates, fastest first.
+    pub rates: Vec<RateData>,
+}

@@ -1,0 +1,392 @@
+//! The stress relaxation law (MODEL.md §5.2, eq. 4 of the study):
+//! p(t) = p₀ + p₁ e^(−t/τ₁) + p₂ e^(−t/τ₂), by separable least squares
+//! (varpro: p₀, p₁, p₂ linear, τ₁, τ₂ nonlinear), from several starts, with
+//! guards, and a fallback to one exponential (or a constant) where the
+//! information criterion says the data do not support more.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+use varpro::prelude::*;
+use varpro::problem::{SeparableProblemBuilder, SingleRhs};
+use varpro::solvers::levmar::LevMarSolver;
+use varpro::statistics::FitStatistics;
+
+use super::stats::{aicc, summary};
+
+/// Which law the data support.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RelaxationModel {
+    TwoExponentials,
+    OneExponential,
+    Constant,
+}
+
+/// A fitted relaxation law; τ in ns, pressures in MPa; `*_err` are 1σ from
+/// the fit (the covariance of the separable problem), NaN where not defined.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RelaxationFit {
+    pub model: RelaxationModel,
+    pub p0: f64,
+    pub p0_err: f64,
+    pub p1: f64,
+    pub p1_err: f64,
+    pub tau1_ns: f64,
+    pub tau1_err: f64,
+    pub p2: f64,
+    pub p2_err: f64,
+    pub tau2_ns: f64,
+    pub tau2_err: f64,
+    /// χ² per degree of freedom (weighted when errors were given).
+    pub reduced_chi2: f64,
+    /// AICc of the two-exponential, one-exponential and constant fits (∞ if it failed).
+    pub aicc: [f64; 3],
+    /// Points fitted.
+    pub points: usize,
+    pub note: String,
+}
+
+impl RelaxationFit {
+    /// The law at time `t` (ns).
+    pub fn eval(&self, t: f64) -> f64 {
+        let mut p = self.p0;
+        if self.model != RelaxationModel::Constant {
+            p += self.p1 * (-t / self.tau1_ns).exp();
+        }
+        if self.model == RelaxationModel::TwoExponentials {
+            p += self.p2 * (-t / self.tau2_ns).exp();
+        }
+        p
+    }
+
+    /// Nonlinear parameters, for warm starts.
+    fn taus(&self) -> Vec<f64> {
+        match self.model {
+            RelaxationModel::TwoExponentials => vec![self.tau1_ns, self.tau2_ns],
+            RelaxationModel::OneExponential => vec![self.tau1_ns],
+            RelaxationModel::Constant => vec![],
+        }
+    }
+}
+
+// The nonlinear parameters are θ = ln τ: τ stays positive and the solver
+// works on the same scale across the decades between τ₁ and τ₂.
+fn decay(t: &DVector<f64>, log_tau: f64) -> DVector<f64> {
+    let rate = (-log_tau).exp();
+    t.map(|t| (-t * rate).exp())
+}
+
+fn decay_dlog_tau(t: &DVector<f64>, log_tau: f64) -> DVector<f64> {
+    let rate = (-log_tau).exp();
+    t.map(|t| (-t * rate).exp() * t * rate)
+}
+
+thread_local! {
+    static IN_GUARDED_FIT: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Install (once) a panic hook that stays silent for panics inside a guarded
+/// fit (caught by `catch_unwind` and treated as a failed start) and defers
+/// to the previous hook for every other panic.
+fn install_quiet_hook() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !IN_GUARDED_FIT.with(|f| f.get()) {
+                previous(info);
+            }
+        }));
+    });
+}
+
+/// One separable fit from one start: (linear coefficients [p₀, p₁, (p₂)],
+/// τ's sorted, their 1σ errors in the same order, χ²). None on any failure.
+type RawFit = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>, f64);
+
+fn fit_once(t: &[f64], y: &[f64], w: Option<&[f64]>, start: &[f64]) -> Option<RawFit> {
+    let tv = DVector::from_column_slice(t);
+    let yv = DVector::from_column_slice(y);
+    let names: Vec<String> = (1..=start.len()).map(|k| format!("log_tau{k}")).collect();
+    let name_refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let log_start: Vec<f64> = start.iter().map(|t| t.ln()).collect();
+    install_quiet_hook();
+    IN_GUARDED_FIT.with(|f| f.set(true));
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        // The constant term first: coefficients come back in builder order.
+        let mut builder = SeparableModelBuilder::<f64>::new(&name_refs)
+            .invariant_function(|v: &DVector<f64>| DVector::from_element(v.len(), 1.0));
+        for name in &name_refs {
+            builder = builder
+                .function(&[*name], decay)
+                .partial_deriv(*name, decay_dlog_tau);
+        }
+        let model = builder
+            .independent_variable(tv)
+            .initial_parameters(log_start.clone())
+            .build()
+            .ok()?;
+        let mut problem = SeparableProblemBuilder::<_, SingleRhs>::new(model).observations(yv);
+        if let Some(w) = w {
+            problem = problem.weights(DVector::from_column_slice(w));
+        }
+        let problem = problem.build().ok()?;
+        let fit = LevMarSolver::default().solve(problem).ok()?;
+        let stats = FitStatistics::try_from(&fit).ok()?;
+        let taus: Vec<f64> = fit.nonlinear_parameters().iter().map(|l| l.exp()).collect();
+        let coeffs: Vec<f64> = fit
+            .linear_coefficients()?
+            .iter()
+            .copied()
+            .collect::<Vec<f64>>();
+        // Covariance is scaled by the reduced χ²; with known errors it should not be.
+        let red = stats.reduced_chi2();
+        let scale = if w.is_some() && red > 0.0 {
+            1.0 / red
+        } else {
+            1.0
+        };
+        let cov = stats.covariance_matrix();
+        let nl = coeffs.len();
+        let coeff_err: Vec<f64> = (0..nl).map(|k| (cov[(k, k)] * scale).sqrt()).collect();
+        // σ_τ = τ σ_θ (first order).
+        let tau_err: Vec<f64> = (0..taus.len())
+            .map(|k| taus[k] * (cov[(nl + k, nl + k)] * scale).sqrt())
+            .collect();
+        let chi2 = stats.weighted_residuals().norm_squared();
+        Some((coeffs, coeff_err, taus, tau_err, chi2))
+    }))
+    .ok()
+    .flatten();
+    IN_GUARDED_FIT.with(|f| f.set(false));
+    let (coeffs, coeff_err, taus, tau_err, chi2) = result?;
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    if !finite(&coeffs) || !finite(&taus) || !chi2.is_finite() || taus.iter().any(|&x| x <= 0.0) {
+        return None;
+    }
+    // Sort the exponentials by τ (τ₁ the fast one), carrying amplitudes along.
+    let mut order: Vec<usize> = (0..taus.len()).collect();
+    order.sort_by(|&a, &b| taus[a].total_cmp(&taus[b]));
+    let mut c = vec![coeffs[0]];
+    let mut ce = vec![coeff_err[0]];
+    let mut ts = Vec::new();
+    let mut te = Vec::new();
+    for &k in &order {
+        c.push(coeffs[1 + k]);
+        ce.push(coeff_err[1 + k]);
+        ts.push(taus[k]);
+        te.push(tau_err[k]);
+    }
+    Some((c, ce, ts, te, chi2))
+}
+
+/// Starting values of τ spread over the sampled time range (log spacing).
+fn starts(t: &[f64], exponentials: usize) -> Vec<Vec<f64>> {
+    let lo = t.iter().copied().fold(f64::INFINITY, f64::min).max(1e-6);
+    let hi = t.iter().copied().fold(0.0, f64::max);
+    let (a, b) = ((lo * 2.0).ln(), (hi / 2.0).max(lo * 4.0).ln());
+    let grid: Vec<f64> = (0..5)
+        .map(|k| (a + (b - a) * k as f64 / 4.0).exp())
+        .collect();
+    match exponentials {
+        1 => grid.iter().map(|&g| vec![g]).collect(),
+        _ => {
+            let mut s = Vec::new();
+            for i in 0..grid.len() {
+                for j in i + 1..grid.len() {
+                    s.push(vec![grid[i], grid[j]]);
+                }
+            }
+            s
+        }
+    }
+}
+
+/// Best of several starts (smallest χ²) that passes the guards.
+fn best_fit(
+    t: &[f64],
+    y: &[f64],
+    w: Option<&[f64]>,
+    exponentials: usize,
+    warm: Option<&[f64]>,
+) -> Option<RawFit> {
+    let span = y.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        - y.iter().copied().fold(f64::INFINITY, f64::min);
+    let t_max = t.iter().copied().fold(0.0, f64::max);
+    let mut candidates = Vec::new();
+    if let Some(w) = warm {
+        candidates.push(w.to_vec());
+    }
+    candidates.extend(starts(t, exponentials));
+    let mut best: Option<RawFit> = None;
+    for (k, s) in candidates.iter().enumerate() {
+        let Some(f) = fit_once(t, y, w, s) else {
+            continue;
+        };
+        // Guards: a wrong minimum has cancelling amplitudes far beyond the
+        // data's range, or τ far outside the sampled times, or τ₁ ≈ τ₂.
+        let amplitudes_sane = f.0[1..].iter().all(|a| a.abs() <= 20.0 * span.max(1e-12));
+        let taus_sane =
+            f.2.iter().all(|&tau| tau < 100.0 * t_max) && (f.2.len() < 2 || f.2[1] > 1.05 * f.2[0]);
+        if !(amplitudes_sane && taus_sane) {
+            continue;
+        }
+        if best.as_ref().is_none_or(|b| f.4 < b.4) {
+            best = Some(f);
+        }
+        // A warm start that succeeds is good enough (bootstrap resamples).
+        if k == 0 && warm.is_some() && best.is_some() {
+            break;
+        }
+    }
+    best
+}
+
+/// Fit the relaxation law to (t, y) with optional 1σ errors `sigma`.
+///
+/// `warm`: nonlinear parameters of a previous fit of the same model (for the
+/// bootstrap); `force`: fit this model only.
+pub fn fit(
+    t: &[f64],
+    y: &[f64],
+    sigma: Option<&[f64]>,
+    warm: Option<&RelaxationFit>,
+    force: Option<RelaxationModel>,
+) -> Result<RelaxationFit, String> {
+    let pts: Vec<usize> = (0..t.len())
+        .filter(|&k| t[k] > 0.0 && y[k].is_finite())
+        .collect();
+    let n = pts.len();
+    if n < 3 {
+        return Err(format!("relaxation fit: {n} points, need at least 3"));
+    }
+    let tt: Vec<f64> = pts.iter().map(|&k| t[k]).collect();
+    let yy: Vec<f64> = pts.iter().map(|&k| y[k]).collect();
+    let weights: Option<Vec<f64>> = sigma.and_then(|s| {
+        let w: Vec<f64> = pts.iter().map(|&k| 1.0 / s[k]).collect();
+        w.iter().all(|x| x.is_finite() && *x > 0.0).then_some(w)
+    });
+    let w = weights.as_deref();
+
+    // Constant: the weighted mean.
+    let wsq: Vec<f64> = match w {
+        Some(w) => w.iter().map(|x| x * x).collect(),
+        None => vec![1.0; n],
+    };
+    let wsum: f64 = wsq.iter().sum();
+    let mean = yy.iter().zip(&wsq).map(|(y, w)| y * w).sum::<f64>() / wsum;
+    let chi2_const: f64 = yy
+        .iter()
+        .zip(&wsq)
+        .map(|(y, w)| w * (y - mean).powi(2))
+        .sum();
+    let mean_err = if w.is_some() {
+        (1.0 / wsum).sqrt()
+    } else {
+        summary(&yy).2
+    };
+
+    let warm_taus = |m: RelaxationModel| warm.filter(|f| f.model == m).map(|f| f.taus());
+    let two = if force.is_none() || force == Some(RelaxationModel::TwoExponentials) {
+        if n >= 7 {
+            best_fit(
+                &tt,
+                &yy,
+                w,
+                2,
+                warm_taus(RelaxationModel::TwoExponentials).as_deref(),
+            )
+        } else {
+            None
+        }
+    } else {
+        None
+    };
+    let one = if force.is_none() || force == Some(RelaxationModel::OneExponential) {
+        if n >= 5 {
+            best_fit(
+                &tt,
+                &yy,
+                w,
+                1,
+                warm_taus(RelaxationModel::OneExponential).as_deref(),
+            )
+        } else {
+            None
+        }
+    } else {
+        None
+    };
+    let scores = [
+        two.as_ref().map_or(f64::INFINITY, |f| aicc(f.4, n, 5)),
+        one.as_ref().map_or(f64::INFINITY, |f| aicc(f.4, n, 3)),
+        aicc(chi2_const, n, 1),
+    ];
+    let choice = match force {
+        Some(m) => m,
+        None => {
+            if scores[0] < scores[1] && scores[0] < scores[2] {
+                RelaxationModel::TwoExponentials
+            } else if scores[1] < scores[2] {
+                RelaxationModel::OneExponential
+            } else {
+                RelaxationModel::Constant
+            }
+        }
+    };
+    let nan = f64::NAN;
+    let mut out = RelaxationFit {
+        model: choice,
+        p0: mean,
+        p0_err: mean_err,
+        p1: nan,
+        p1_err: nan,
+        tau1_ns: nan,
+        tau1_err: nan,
+        p2: nan,
+        p2_err: nan,
+        tau2_ns: nan,
+        tau2_err: nan,
+        reduced_chi2: chi2_const / (n - 1).max(1) as f64,
+        aicc: scores,
+        points: n,
+        note: String::new(),
+    };
+    let raw = match choice {
+        RelaxationModel::TwoExponentials => two
+            .clone()
+            .ok_or("two-exponential fit failed from every start")?,
+        RelaxationModel::OneExponential => one
+            .clone()
+            .ok_or("one-exponential fit failed from every start")?,
+        RelaxationModel::Constant => {
+            out.note = "the data support no decay (information criterion): constant".into();
+            return Ok(out);
+        }
+    };
+    let (c, ce, ts, te, chi2) = raw;
+    let k = c.len() + ts.len();
+    out.p0 = c[0];
+    out.p0_err = ce[0];
+    out.p1 = c[1];
+    out.p1_err = ce[1];
+    out.tau1_ns = ts[0];
+    out.tau1_err = te[0];
+    if ts.len() == 2 {
+        out.p2 = c[2];
+        out.p2_err = ce[2];
+        out.tau2_ns = ts[1];
+        out.tau2_err = te[1];
+    } else if force.is_none() {
+        out.note = if two.is_some() {
+            "one exponential: the second term is not supported by the data (information criterion)"
+                .into()
+        } else {
+            "one exponential: no acceptable two-exponential fit".into()
+        };
+    }
+    out.reduced_chi2 = chi2 / (n - k).max(1) as f64;
+    Ok(out)
+}

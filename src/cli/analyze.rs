@@ -1,0 +1,294 @@
+//! `sweep analyze`: ensemble averages and the fits of the study, printed and stored.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+
+use crate::analysis::{self, AnalysisOptions, AnalysisReport};
+use crate::store::Store;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Table,
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct AnalyzeArgs {
+    /// Database (default: the most recently written results/*.sqlite).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Campaign name (default: the latest campaign in the database).
+    #[arg(long)]
+    pub campaign: Option<String>,
+    /// Reference rate of Δp (default: v3, or the slowest rate without v3).
+    #[arg(long)]
+    pub reference: Option<String>,
+    /// Density window of the rate law and the coordination fit, e.g. 0.75,0.95
+    /// (default: the upper half of the compression).
+    #[arg(long, value_delimiter = ',', num_args = 2)]
+    pub window: Option<Vec<f64>>,
+    /// Fix the exponent α of c_v = c₀ + k_v v^α instead of fitting it.
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Bootstrap resamples over seeds (0: none).
+    #[arg(long, default_value_t = 200)]
+    pub bootstrap: usize,
+    /// Seed of the bootstrap.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+}
+
+impl AnalyzeArgs {
+    pub fn options(&self) -> anyhow::Result<AnalysisOptions> {
+        let window = match &self.window {
+            Some(w) if w.len() == 2 && w[0] < w[1] => Some([w[0], w[1]]),
+            Some(w) => anyhow::bail!("--window: expected two increasing densities, got {w:?}"),
+            None => None,
+        };
+        if let Some(a) = self.alpha {
+            if !(a > 0.0 && a.is_finite()) {
+                anyhow::bail!("--alpha: must be > 0, got {a}");
+            }
+        }
+        Ok(AnalysisOptions {
+            reference: self.reference.clone(),
+            window,
+            alpha: self.alpha,
+            bootstrap: self.bootstrap,
+            seed: self.seed,
+        })
+    }
+}
+
+/// Run the analysis of a campaign in `db` and store it; returns the report.
+pub fn analyze_db(
+    db: &PathBuf,
+    campaign: Option<&str>,
+    options: &AnalysisOptions,
+) -> anyhow::Result<AnalysisReport> {
+    let mut store = Store::open(db)?;
+    let (id, name) = store
+        .find_campaign(campaign)?
+        .with_context(|| match campaign {
+            Some(c) => format!("{}: no campaign named {c:?}", db.display()),
+            None => format!(
+                "{}: no campaign yet (run `sweep run SPEC` first)",
+                db.display()
+            ),
+        })?;
+    let data = store.campaign_data(id)?;
+    if data.rates.iter().all(|r| r.jobs.is_empty()) {
+        anyhow::bail!(
+            "{}: campaign {name} has no finished job yet: nothing to analyse",
+            db.display()
+        );
+    }
+    let report = analysis::analyze(&data, options);
+    store.save_analysis(id, &report)?;
+    Ok(report)
+}
+
+pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
+    let db = super::campaign::resolve_db(&args.db)?;
+    let report = analyze_db(&db, args.campaign.as_deref(), &args.options()?)?;
+    match args.format {
+        Format::Json => println!("{}", serde_json::to_string_pretty(&report)?),
+        Format::Table => print!("{}", render(&report)),
+    }
+    Ok(())
+}
+
+fn pm(v: f64, e: f64, boot: f64) -> String {
+    let digits = |x: f64| {
+        if !x.is_finite() || x == 0.0 {
+            3
+        } else {
+            (2 - x.abs().log10().floor() as i32).clamp(0, 8) as usize
+        }
+    };
+    if !v.is_finite() {
+        return "-".into();
+    }
+    let d = digits(if e.is_finite() && e > 0.0 { e } else { v });
+    let mut s = format!("{v:.d$}");
+    if e.is_finite() {
+        s.push_str(&format!(" ± {e:.d$}"));
+    }
+    if boot.is_finite() {
+        s.push_str(&format!(" [{boot:.d$}]"));
+    }
+    s
+}
+
+/// The tables of a report, as text.
+pub fn render(r: &AnalysisReport) -> String {
+    let mut o = String::new();
+    let done: usize = r.rates.iter().map(|x| x.jobs_done).sum();
+    let expected: usize = r.rates.iter().map(|x| x.jobs_expected).sum();
+    let _ = writeln!(
+        o,
+        "campaign {}: {} rates, {done} of {expected} jobs finished",
+        r.campaign,
+        r.rates.len()
+    );
+    let _ = writeln!(
+        o,
+        "{:<6} {:>12} {:>12} {:>6}",
+        "rate", "ε/step", "v (1/s)", "done"
+    );
+    for x in &r.rates {
+        let _ = writeln!(
+            o,
+            "{:<6} {:>12.3e} {:>12.3e} {:>3}/{}",
+            x.rate, x.strain_per_step, x.strain_rate_per_s, x.jobs_done, x.jobs_expected
+        );
+    }
+    if !r.notes.is_empty() {
+        let _ = writeln!(o, "\nnotes:");
+        for n in &r.notes {
+            let _ = writeln!(o, "  - {n}");
+        }
+    }
+    let _ = writeln!(o, "\nRelaxation p(t) = p₀ + p₁ e^(−t/τ₁) + p₂ e^(−t/τ₂)   (value ± fit 1σ [bootstrap 1σ]; MPa, ns)");
+    let _ = writeln!(
+        o,
+        "{:<6} {:<9} {:>26} {:>26} {:>26} {:>26} {:>26} {:>8}",
+        "rate", "model", "p₀", "p₁", "τ₁", "p₂", "τ₂", "χ²/dof"
+    );
+    for f in &r.relaxation_fits {
+        let (x, b) = (&f.fit, f.bootstrap_err);
+        let model = match x.model {
+            analysis::relaxation::RelaxationModel::TwoExponentials => "two-exp",
+            analysis::relaxation::RelaxationModel::OneExponential => "one-exp",
+            analysis::relaxation::RelaxationModel::Constant => "constant",
+        };
+        let _ = writeln!(
+            o,
+            "{:<6} {:<9} {:>26} {:>26} {:>26} {:>26} {:>26} {:>8.3}",
+            f.rate,
+            model,
+            pm(x.p0, x.p0_err, b[0]),
+            pm(x.p1, x.p1_err, b[1]),
+            pm(x.tau1_ns, x.tau1_err, b[2]),
+            pm(x.p2, x.p2_err, b[3]),
+            pm(x.tau2_ns, x.tau2_err, b[4]),
+            x.reduced_chi2
+        );
+        if !x.note.is_empty() {
+            let _ = writeln!(o, "       {}", x.note);
+        }
+    }
+    match &r.rate_law {
+        None => {
+            let _ = writeln!(o, "\nRate law: not fitted (see notes)");
+        }
+        Some(l) => {
+            let _ = writeln!(
+                o,
+                "\nRate law Δp(ρ, v) = p(ρ, v) − p(ρ, {}) = c_v (ρ − ρ₀)^β over ρ in [{:.3}, {:.3}]",
+                l.reference, l.window[0], l.window[1]
+            );
+            let _ = writeln!(
+                o,
+                "  β = {}   (χ² = {:.3e}, {} dof)",
+                pm(l.stage1.beta, l.stage1.beta_err, l.beta_bootstrap_err),
+                l.stage1.chi2,
+                l.stage1.dof
+            );
+            let _ = writeln!(o, "  {:<6} {:>12} {:>30}", "rate", "v (1/s)", "c_v (MPa)");
+            for c in &l.coefficients {
+                let _ = writeln!(
+                    o,
+                    "  {:<6} {:>12.3e} {:>30}",
+                    c.rate,
+                    c.strain_rate_per_s,
+                    pm(c.c_mpa, c.c_err, c.c_bootstrap_err)
+                );
+            }
+            let law = &l.law;
+            let _ = writeln!(
+                o,
+                "  c_v = c₀ + k_v v^α: α = {}{}, profile 1σ [{:.4}, {:.4}]",
+                pm(law.alpha, law.alpha_err, l.alpha_bootstrap_err),
+                if law.alpha_fixed {
+                    " (fixed)"
+                } else if law.alpha_at_bound {
+                    " (at the bound of its range: the power law degenerates)"
+                } else {
+                    ""
+                },
+                law.alpha_interval[0],
+                law.alpha_interval[1]
+            );
+            let _ = writeln!(
+                o,
+                "  k_v = {:.4e} ± {:.2e} MPa s^α, c₀ = −k_v v_ref^α = {}",
+                l.k_v,
+                l.k_v_err,
+                pm(l.c0_mpa, l.c0_err, f64::NAN)
+            );
+            let _ = writeln!(
+                o,
+                "  power law: χ² = {:.4e}, AICc = {:.2}; logarithmic c_v = K ln(v/v_ref): K = {}, χ² = {:.4e}, AICc = {:.2}; preferred: {}",
+                law.goodness.chi2, law.goodness.aicc, pm(law.log_k, law.log_k_err, f64::NAN), law.log_goodness.chi2, law.log_goodness.aicc, l.preferred
+            );
+            let _ = writeln!(o, "  dynamic − static pressure p(ρ, v) − p_stat(ρ), MPa:");
+            let _ = writeln!(
+                o,
+                "  {:<8} {:<6} {:>12} {:>22} {:>12}",
+                "density", "rate", "v (1/s)", "data", "model"
+            );
+            for d in &l.dynamic {
+                let _ = writeln!(
+                    o,
+                    "  {:<8.3} {:<6} {:>12.3e} {:>22} {:>12.2}",
+                    d.density,
+                    d.rate,
+                    d.strain_rate_per_s,
+                    pm(d.data_mpa, d.data_err, f64::NAN),
+                    d.model_mpa
+                );
+            }
+        }
+    }
+    match &r.asymptote {
+        None => {
+            let _ = writeln!(o, "\nAsymptote: not computed (see notes)");
+        }
+        Some(a) => {
+            let [ab, bb] = r.asymptote_bootstrap_err;
+            let _ = writeln!(
+                o,
+                "\nHigh-density asymptote: k_av(ρ) = a + bρ² over [{:.3}, {:.3}]: a = {}, b = {}",
+                a.window[0],
+                a.window[1],
+                pm(a.a, a.a_err, ab),
+                pm(a.b, a.b_err, bb)
+            );
+            let _ = writeln!(o, "  at the highest pressure of each rate (ρ_a: the asymptote's density at that pressure; p_a: its pressure at ρ_sim)");
+            let _ = writeln!(
+                o,
+                "  {:<6} {:>12} {:>10} {:>12} {:>12} {:>12}",
+                "rate", "p (MPa)", "ρ_sim", "ρ_a", "ρ_sim − ρ_a", "p_a (MPa)"
+            );
+            for e in &a.density_errors {
+                let _ = writeln!(
+                    o,
+                    "  {:<6} {:>12.1} {:>10.4} {:>12.4} {:>12.4} {:>12.1}",
+                    e.rate,
+                    e.pressure_mpa,
+                    e.density,
+                    e.asymptote_density,
+                    e.difference,
+                    e.asymptote_pressure_mpa
+                );
+            }
+        }
+    }
+    o
+}
