@@ -5,6 +5,7 @@ pub mod analyze;
 pub mod campaign;
 pub mod query;
 pub mod simulate;
+pub mod structure;
 
 use clap::{Parser, Subcommand};
 
@@ -31,6 +32,8 @@ pub enum Command {
     Query(query::QueryArgs),
     /// Ensemble averages, the relaxation law, the rate law and the asymptote.
     Analyze(analyze::AnalyzeArgs),
+    /// Write a job's initial structure (LAMMPS data file or CSV).
+    Structure(structure::StructureArgs),
 }
 
 /// Run the parsed command and decide the exit code.
@@ -43,5 +46,6 @@ pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Status(args) => ok(campaign::status(&args)),
         Command::Query(args) => ok(query::run(&args)),
         Command::Analyze(args) => ok(analyze::run(&args)),
+        Command::Structure(args) => ok(structure::run(&args)),
     }
 }

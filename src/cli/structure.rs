@@ -1,0 +1,110 @@
+//! `sweep structure`: write the initial structure of a job (the grown tree) as
+//! a LAMMPS data file or CSV, so that other engines start from the same positions.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+
+use crate::engine::contact::Coefficients;
+use crate::engine::init::grow_tree;
+use crate::engine::params::JobParams;
+use crate::engine::schedule::side_for_density;
+use crate::engine::units::Units;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StructureFormat {
+    /// LAMMPS data file, `atom_style sphere`, SI units, z = 0.
+    Lammps,
+    /// CSV: x_nm, y_nm.
+    Csv,
+}
+
+#[derive(Debug, Args)]
+pub struct StructureArgs {
+    /// Seed of the initial structure.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Number of particles N.
+    #[arg(long, default_value_t = 1000)]
+    pub particles: usize,
+    /// Density (area fraction) of the structure.
+    #[arg(long, default_value_t = 0.5)]
+    pub density: f64,
+    /// Grow without the Hamaker attraction (neighbours exactly touching), as
+    /// for a scene without it.
+    #[arg(long)]
+    pub no_hamaker: bool,
+    #[arg(long, value_enum, default_value_t = StructureFormat::Lammps)]
+    pub format: StructureFormat,
+    /// Output file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
+    let mut job = JobParams::study(1e-5, args.seed);
+    job.particles = args.particles;
+    job.protocol.initial_density = args.density;
+    job.model.laws.hamaker.enabled &= !args.no_hamaker;
+    job.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let c = Coefficients::new(&job.model);
+    let side = side_for_density(job.particles, args.density);
+    let (x, y) = grow_tree(job.particles, side, 1.0 - c.equilibrium_overlap(), job.seed)?;
+    let units = Units::of(&job.model.material);
+    let d = units.length_m;
+    let file = std::fs::File::create(&args.out)
+        .with_context(|| format!("{}: cannot create", args.out.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    match args.format {
+        StructureFormat::Lammps => {
+            writeln!(
+                w,
+                "LAMMPS data file: sweep initial structure, seed {}, N = {}, density {} (SI units)",
+                args.seed, args.particles, args.density
+            )?;
+            writeln!(w)?;
+            writeln!(w, "{} atoms", x.len())?;
+            writeln!(w, "1 atom types")?;
+            writeln!(w)?;
+            writeln!(w, "0 {:e} xlo xhi", side * d)?;
+            writeln!(w, "0 {:e} ylo yhi", side * d)?;
+            writeln!(w, "{:e} {:e} zlo zhi", -0.5 * d, 0.5 * d)?;
+            writeln!(w)?;
+            writeln!(w, "Atoms # sphere")?;
+            writeln!(w)?;
+            for k in 0..x.len() {
+                // id type diameter density x y z
+                writeln!(
+                    w,
+                    "{} 1 {:e} {:e} {:e} {:e} 0",
+                    k + 1,
+                    d,
+                    job.model.material.density_kg_m3,
+                    x[k] * d,
+                    y[k] * d
+                )?;
+            }
+        }
+        StructureFormat::Csv => {
+            writeln!(w, "x_nm,y_nm")?;
+            for k in 0..x.len() {
+                writeln!(
+                    w,
+                    "{:e},{:e}",
+                    units.length_to_nm(x[k]),
+                    units.length_to_nm(y[k])
+                )?;
+            }
+        }
+    }
+    w.flush()?;
+    println!(
+        "wrote {} particles in a cell of {:.4} nm to {}",
+        x.len(),
+        units.length_to_nm(side),
+        args.out.display()
+    );
+    Ok(())
+}
