@@ -1,24 +1,37 @@
-//! Criterion benchmarks of the engine: time per step of N = 1000 particles at
-//! densities 0.5 and 0.9, for the full model and for the elastic + friction
-//! scene. Throughput is reported in particle-steps: ns per particle-step =
-//! 1000 / (Melem/s).
+//! Criterion benchmarks of the engine: time per step of N = 1000 particles.
+//!
+//! - `step/{full,elastic+friction}/{0.5,0.9}`: the two reference scenes at
+//!   the initial density and at high density;
+//! - `laws/…` at density 0.9: elastic alone, elastic plus each other law in
+//!   turn, and the full model, so that each law's cost is a difference;
+//! - `off/…`: a law switched on with a zero coefficient (it computes, with
+//!   no effect) against the same law switched off (compiled out).
+//!
+//! Throughput is reported in particle-steps: ns per particle-step =
+//! 1000 / (Melem/s), or the time per iteration divided by 1000.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use sweep::engine::params::Laws;
 use sweep::engine::{JobParams, Phase, Simulation};
 
 const N: usize = 1000;
 
-/// A job of the study, advanced to a state at the given density and then held
-/// at fixed cell (pre-relaxation at 0.5, post-relaxation at 0.9).
-fn scene(full: bool, density: f64) -> Simulation {
-    let mut job = JobParams::study(1e-4, 1);
+/// Which laws are on: elastic, viscous, friction, hamaker, bonds.
+fn laws(on: [bool; 5]) -> Laws {
+    let mut l = Laws::default();
+    l.elastic.enabled = on[0];
+    l.viscous.enabled = on[1];
+    l.friction.enabled = on[2];
+    l.hamaker.enabled = on[3];
+    l.bonds.enabled = on[4];
+    l
+}
+
+/// A job of the study advanced to the given density and then held at fixed
+/// cell (pre-relaxation at 0.5, post-relaxation after a fast compression).
+fn scene(job: &JobParams, density: f64) -> Simulation {
+    let mut job = job.clone();
     job.particles = N;
-    if !full {
-        let laws = &mut job.model.laws;
-        laws.viscous.enabled = false;
-        laws.hamaker.enabled = false;
-        laws.bonds.enabled = false;
-    }
     let mut samples = Vec::new();
     if density <= 0.5 {
         job.protocol.pre_relax_ns = 1e3;
@@ -38,27 +51,85 @@ fn scene(full: bool, density: f64) -> Simulation {
     }
 }
 
-fn steps(c: &mut Criterion) {
-    let mut group = c.benchmark_group("step");
+fn with_laws(on: [bool; 5]) -> JobParams {
+    let mut job = JobParams::study(1e-4, 1);
+    job.model.laws = laws(on);
+    job
+}
+
+fn bench_scene(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    param: f64,
+    mut sim: Simulation,
+) {
+    let mut samples = Vec::new();
+    group.bench_with_input(BenchmarkId::new(name, param), &param, |b, _| {
+        b.iter(|| {
+            sim.step(&mut samples).unwrap();
+            if samples.len() > 1000 {
+                samples.clear();
+            }
+        })
+    });
+}
+
+fn configure(
+    c: &mut Criterion,
+    name: &str,
+) -> criterion::BenchmarkGroup<'_, criterion::measurement::WallTime> {
+    let mut group = c.benchmark_group(name);
     group.throughput(Throughput::Elements(N as u64));
     group.sample_size(30);
-    group.measurement_time(std::time::Duration::from_secs(4));
-    for (name, full) in [("full", true), ("elastic+friction", false)] {
+    group.measurement_time(std::time::Duration::from_secs(3));
+    group
+}
+
+fn steps(c: &mut Criterion) {
+    let mut group = configure(c, "step");
+    for (name, on) in [
+        ("full", [true; 5]),
+        ("elastic+friction", [true, false, true, false, false]),
+    ] {
         for density in [0.5, 0.9] {
-            let mut sim = scene(full, density);
-            let mut samples = Vec::new();
-            group.bench_with_input(BenchmarkId::new(name, density), &density, |b, _| {
-                b.iter(|| {
-                    sim.step(&mut samples).unwrap();
-                    if samples.len() > 1000 {
-                        samples.clear();
-                    }
-                })
-            });
+            bench_scene(&mut group, name, density, scene(&with_laws(on), density));
         }
     }
     group.finish();
 }
 
-criterion_group!(benches, steps);
+fn per_law(c: &mut Criterion) {
+    let mut group = configure(c, "laws");
+    let scenes: [(&str, [bool; 5]); 6] = [
+        ("elastic", [true, false, false, false, false]),
+        ("elastic+viscous", [true, true, false, false, false]),
+        ("elastic+friction", [true, false, true, false, false]),
+        ("elastic+hamaker", [true, false, false, true, false]),
+        ("elastic+bonds", [true, false, false, false, true]),
+        ("full", [true; 5]),
+    ];
+    for (name, on) in scenes {
+        bench_scene(&mut group, name, 0.9, scene(&with_laws(on), 0.9));
+    }
+    group.finish();
+}
+
+fn off_costs_nothing(c: &mut Criterion) {
+    let mut group = configure(c, "off");
+    // The same elastic+friction scene; viscous switched off (compiled out)
+    // against viscous on with η = 0 (evaluated, adds exactly zero).
+    let base = with_laws([true, false, true, false, false]);
+    let mut zero_viscous = with_laws([true, true, true, false, false]);
+    zero_viscous.model.material.shear_viscosity_pa_s = 0.0;
+    bench_scene(&mut group, "viscous-off", 0.9, scene(&base, 0.9));
+    bench_scene(
+        &mut group,
+        "viscous-on-eta0",
+        0.9,
+        scene(&zero_viscous, 0.9),
+    );
+    group.finish();
+}
+
+criterion_group!(benches, steps, per_law, off_costs_nothing);
 criterion_main!(benches);

@@ -211,12 +211,11 @@ fn series(
     (idx, out, known)
 }
 
+/// a, σ_a, b, σ_b and the (ρ, k_av) points of a coordination fit.
+type CoordinationFit = (f64, f64, f64, f64, Vec<(f64, f64)>);
+
 /// Fit k_av = a + bρ² to the pooled ensemble coordination in the window.
-fn coordination_fit(
-    c: &Curves,
-    usable: &[usize],
-    window: [f64; 2],
-) -> Option<(f64, f64, f64, f64, Vec<(f64, f64)>)> {
+fn coordination_fit(c: &Curves, usable: &[usize], window: [f64; 2]) -> Option<CoordinationFit> {
     let mut pts = Vec::new();
     for &k in usable {
         let cur = &c.densification[k];

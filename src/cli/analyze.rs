@@ -67,7 +67,7 @@ impl AnalyzeArgs {
 
 /// Run the analysis of a campaign in `db` and store it; returns the report.
 pub fn analyze_db(
-    db: &PathBuf,
+    db: &std::path::Path,
     campaign: Option<&str>,
     options: &AnalysisOptions,
 ) -> anyhow::Result<AnalysisReport> {

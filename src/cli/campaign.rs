@@ -221,6 +221,16 @@ pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
         report.jobs,
         db.display()
     );
+    let o = &report.overhead;
+    if o.worker_seconds > 0.0 {
+        eprintln!(
+            "time: {} wall; workers {} in jobs, of which {:.2}% checkpoints and events; writer {:.2}% of wall in SQLite",
+            human_duration(o.wall_seconds),
+            human_duration(o.worker_seconds),
+            100.0 * o.worker_overhead_seconds / o.worker_seconds,
+            100.0 * o.writer_seconds / o.wall_seconds.max(1e-9)
+        );
+    }
     if stop.load(Ordering::SeqCst) {
         eprintln!("stopped: run `{command}` again to resume");
         return Ok(std::process::ExitCode::from(130));

@@ -8,6 +8,7 @@
 pub mod contact;
 pub mod forces;
 pub mod init;
+mod integrate;
 pub mod neighbor;
 pub mod observe;
 pub mod params;

@@ -226,7 +226,8 @@ pub struct Protocol {
     pub post_relax_ns: f64,
     /// Time step as a multiple of the time unit T.
     pub dt_factor: f64,
-    /// Verlet-list skin, in units of d (a speed knob; results do not depend on it).
+    /// Verlet-list skin, in units of d (a speed knob: it changes results only
+    /// in the last bits, through the order in which the kernel sums forces).
     pub skin_d: f64,
     pub sampling: Sampling,
     pub limits: Limits,

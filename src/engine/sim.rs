@@ -259,7 +259,9 @@ impl Simulation {
         let mut sim = Self::assemble(params, state)?;
         sim.skip_empty_phases();
         sim.rebuild();
-        let stats = sim.evaluate_forces(0.0);
+        // The forces of the initial state; the contact history starts at zero
+        // (no time has passed), so it is advanced by dt = 0.
+        let stats = sim.evaluate_forces(0.0, 0.0);
         sim.state.last = sim.observe(&stats);
         Ok(sim)
     }
@@ -371,22 +373,33 @@ impl Simulation {
             }
             _ => (self.state.side, 0.0),
         };
+        let kick = super::integrate::Kick {
+            half,
+            half_rot: half / INERTIA,
+        };
         let st = &mut self.state;
         let ratio = new_side / st.side;
         let build_scale = new_side / st.build_side;
-        let mut max_disp2 = 0.0f64;
         let n = st.x.len();
-        for k in 0..n {
-            st.vx[k] += half * st.fx[k];
-            st.vy[k] += half * st.fy[k];
-            st.omega[k] += half * st.torque[k] / INERTIA;
-            st.x[k] = (st.x[k] + dt * st.vx[k]) * ratio;
-            st.y[k] = (st.y[k] + dt * st.vy[k]) * ratio;
-            st.angle[k] += dt * st.omega[k];
-            let ddx = st.x[k] - build_scale * st.build_x[k];
-            let ddy = st.y[k] - build_scale * st.build_y[k];
-            max_disp2 = max_disp2.max(ddx * ddx + ddy * ddy);
-        }
+        let max_disp2 = super::integrate::kick_drift(
+            super::integrate::Particles {
+                x: &mut st.x,
+                y: &mut st.y,
+                vx: &mut st.vx,
+                vy: &mut st.vy,
+                angle: &mut st.angle,
+                omega: &mut st.omega,
+                fx: &st.fx,
+                fy: &st.fy,
+                torque: &st.torque,
+            },
+            kick,
+            dt,
+            ratio,
+            &st.build_x,
+            &st.build_y,
+            build_scale,
+        );
         st.side = new_side;
         // A pair outside the list at the build was farther than the list range;
         // it can now be inside the cutoff only if the shrink and the two
@@ -394,16 +407,28 @@ impl Simulation {
         if build_scale * self.list_range - 2.0 * max_disp2.sqrt() < self.coefficients.cutoff {
             self.rebuild();
         }
-        let stats = self.evaluate_forces(strain_rate);
+        let stats = self.evaluate_forces(strain_rate, self.dt);
         let st = &mut self.state;
-        for k in 0..n {
-            st.vx[k] += half * st.fx[k];
-            st.vy[k] += half * st.fy[k];
-            st.omega[k] += half * st.torque[k] / INERTIA;
-        }
+        // Second half kick; the kinetic sums of `observe` are gathered on the way.
+        let kinetic = super::integrate::kick_sum(
+            &mut st.vx,
+            &mut st.vy,
+            &mut st.omega,
+            &st.fx,
+            &st.fy,
+            &st.torque,
+            kick,
+        );
         st.step += 1;
         st.phase_step += 1;
-        let obs = self.observe(&stats);
+        let obs = super::integrate::observables(
+            st.step as f64 * dt,
+            st.side,
+            n,
+            INERTIA,
+            &stats,
+            &kinetic,
+        );
         self.state.last = obs;
         self.state.block.add(&obs);
         self.check_stability(&stats, &obs)?;
@@ -458,11 +483,12 @@ impl Simulation {
         st.rebuilds += 1;
     }
 
-    fn evaluate_forces(&mut self, strain_rate: f64) -> PairStats {
+    /// Forces and torques of the current state; the contact history advances by `history_dt`.
+    fn evaluate_forces(&mut self, strain_rate: f64, history_dt: f64) -> PairStats {
         let st = &mut self.state;
         forces::compute(
             &self.coefficients,
-            self.dt,
+            history_dt,
             strain_rate,
             st.side,
             &Kinematics {
@@ -482,30 +508,17 @@ impl Simulation {
     }
 
     fn observe(&self, stats: &PairStats) -> StepObservables {
+        // `step` gathers the same sums in its second half kick.
         let st = &self.state;
-        let n = st.x.len();
-        let mut kinetic = [0.0; 3];
-        let mut rot = 0.0;
-        for k in 0..n {
-            kinetic[0] += st.vx[k] * st.vx[k];
-            kinetic[1] += st.vx[k] * st.vy[k];
-            kinetic[2] += st.vy[k] * st.vy[k];
-            rot += st.omega[k] * st.omega[k];
-        }
-        // 2D cell of thickness d: volume L² (d = 1).
-        let inv_volume = 1.0 / (st.side * st.side);
-        StepObservables {
-            time: st.step as f64 * self.dt,
-            density: schedule::density_of(n, st.side),
-            side: st.side,
-            stress: stats.virial.map(|v| v * inv_volume),
-            kinetic_stress: kinetic.map(|v| v * inv_volume),
-            coordination: 2.0 * stats.contacts as f64 / n as f64,
-            bonds: stats.bonds as f64,
-            kinetic_energy: 0.5 * (kinetic[0] + kinetic[2]),
-            rotational_energy: 0.5 * INERTIA * rot,
-            max_overlap: stats.max_overlap,
-        }
+        let kinetic = super::integrate::kinetic_sums(&st.vx, &st.vy, &st.omega);
+        super::integrate::observables(
+            st.step as f64 * self.dt,
+            st.side,
+            st.x.len(),
+            INERTIA,
+            stats,
+            &kinetic,
+        )
     }
 
     fn check_stability(&self, stats: &PairStats, obs: &StepObservables) -> Result<(), EngineError> {

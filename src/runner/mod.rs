@@ -55,6 +55,35 @@ pub struct RunReport {
     pub failed: Vec<(String, u64, String)>,
     /// Jobs checkpointed and left pending by an interruption.
     pub interrupted: usize,
+    /// Where the time went (wall seconds).
+    pub overhead: Overhead,
+}
+
+/// Time spent outside the engine's steps, to check that the orchestration is cheap.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overhead {
+    /// Wall time of the whole run.
+    pub wall_seconds: f64,
+    /// Summed over workers: time inside jobs (engine and overhead).
+    pub worker_seconds: f64,
+    /// Summed over workers: serialising checkpoints and sending events.
+    pub worker_overhead_seconds: f64,
+    /// The writer thread's time inside SQLite transactions.
+    pub writer_seconds: f64,
+}
+
+/// Nanosecond counters shared by the threads of a run.
+#[derive(Debug, Default)]
+pub(crate) struct Counters {
+    pub worker_ns: std::sync::atomic::AtomicU64,
+    pub worker_overhead_ns: std::sync::atomic::AtomicU64,
+    pub writer_ns: std::sync::atomic::AtomicU64,
+}
+
+impl Counters {
+    pub fn add(counter: &std::sync::atomic::AtomicU64, since: std::time::Instant) {
+        counter.fetch_add(since.elapsed().as_nanos() as u64, Ordering::Relaxed);
+    }
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -136,6 +165,7 @@ pub fn run_campaign(
     stop: Arc<AtomicBool>,
     reporter: &mut dyn FnMut(&Event),
 ) -> Result<RunReport, RunError> {
+    let started = std::time::Instant::now();
     let _lock = lock::CampaignLock::acquire(db)?;
     let mut store = Store::open(db)?;
     let campaign_id = store.register(campaign)?;
@@ -199,10 +229,12 @@ pub fn run_campaign(
     let (db_tx, db_rx) = bounded::<DbMsg>(4 * options.workers.max(1));
     let (ev_tx, ev_rx) = unbounded::<Event>();
 
+    let counters = Arc::new(Counters::default());
     let writer_events = ev_tx.clone();
+    let writer_counters = counters.clone();
     let writer = std::thread::Builder::new()
         .name("sweep-writer".into())
-        .spawn(move || worker::writer_loop(store, db_rx, writer_events))
+        .spawn(move || worker::writer_loop(store, db_rx, writer_events, &writer_counters))
         .expect("spawn writer");
 
     let pool = rayon::ThreadPoolBuilder::new()
@@ -214,6 +246,7 @@ pub fn run_campaign(
     let workers = options.workers.max(1);
     let every = options.checkpoint_every;
     let dispatcher_stop = stop.clone();
+    let dispatcher_counters = counters.clone();
     let dispatcher = std::thread::Builder::new()
         .name("sweep-dispatcher".into())
         .spawn(move || {
@@ -224,8 +257,9 @@ pub fn run_campaign(
                     let ev_tx = ev_tx.clone();
                     let stop = dispatcher_stop.clone();
                     let db_path = db_path.clone();
+                    let counters = dispatcher_counters.clone();
                     s.spawn(move |_| {
-                        worker::worker_loop(&db_path, queue, db_tx, ev_tx, stop, every)
+                        worker::worker_loop(&db_path, queue, db_tx, ev_tx, stop, every, &counters)
                     });
                 }
             });
@@ -249,6 +283,13 @@ pub fn run_campaign(
     dispatcher.join().expect("dispatcher");
     let writer_result = writer.join().expect("writer");
     writer_result.map_err(RunError::Writer)?;
+    let secs = |c: &std::sync::atomic::AtomicU64| c.load(Ordering::Relaxed) as f64 * 1e-9;
+    report.overhead = Overhead {
+        wall_seconds: started.elapsed().as_secs_f64(),
+        worker_seconds: secs(&counters.worker_ns),
+        worker_overhead_seconds: secs(&counters.worker_overhead_ns),
+        writer_seconds: secs(&counters.writer_ns),
+    };
     reporter(&Event::CampaignFinished);
     Ok(report)
 }

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, Sender};
 
-use super::{host_name, DbMsg, Event, Task};
+use super::{host_name, Counters, DbMsg, Event, Task};
 use crate::engine::{EngineError, Simulation};
 use crate::store::Store;
 
@@ -24,6 +24,7 @@ pub(crate) fn worker_loop(
     ev_tx: Sender<Event>,
     stop: Arc<AtomicBool>,
     every: Duration,
+    counters: &Counters,
 ) {
     let reader = match Store::open_read_only(db) {
         Ok(r) => r,
@@ -40,8 +41,9 @@ pub(crate) fn worker_loop(
         let id = task.job.id.clone();
         let started = Instant::now();
         let outcome = catch_unwind(AssertUnwindSafe(|| {
-            run_job(&reader, &task, &db_tx, &ev_tx, &stop, every)
+            run_job(&reader, &task, &db_tx, &ev_tx, &stop, every, counters)
         }));
+        Counters::add(&counters.worker_ns, started);
         let error = match outcome {
             Ok(Ok(())) => None,
             Ok(Err(e)) => Some(e),
@@ -73,6 +75,7 @@ fn run_job(
     ev_tx: &Sender<Event>,
     stop: &AtomicBool,
     every: Duration,
+    counters: &Counters,
 ) -> Result<(), String> {
     let job = &task.job;
     let mut clock = Instant::now();
@@ -108,6 +111,7 @@ fn run_job(
     };
     loop {
         if stop.load(Ordering::SeqCst) {
+            let t = Instant::now();
             let step = sim.state().step;
             let _ = db_tx.send(DbMsg::Checkpoint {
                 index: task.index,
@@ -119,6 +123,7 @@ fn run_job(
                 wall: take_wall(&mut clock),
                 interrupted: true,
             });
+            Counters::add(&counters.worker_overhead_ns, t);
             return Ok(());
         }
         let t0 = Instant::now();
@@ -126,6 +131,7 @@ fn run_job(
             .run(chunk, &mut samples)
             .map_err(|e: EngineError| e.to_string())?;
         let dt = t0.elapsed().as_secs_f64();
+        let t = Instant::now();
         let obs = sim.last_observables();
         let _ = ev_tx.send(Event::JobProgress {
             index: task.index,
@@ -146,6 +152,7 @@ fn run_job(
                 wall: take_wall(&mut clock),
                 run_wall: job_started.elapsed().as_secs_f64(),
             });
+            Counters::add(&counters.worker_overhead_ns, t);
             return Ok(());
         }
         if status.phase_ended || last_checkpoint.elapsed() >= every {
@@ -161,6 +168,7 @@ fn run_job(
             });
             last_checkpoint = Instant::now();
         }
+        Counters::add(&counters.worker_overhead_ns, t);
     }
 }
 
@@ -170,9 +178,11 @@ pub(crate) fn writer_loop(
     mut store: Store,
     rx: Receiver<DbMsg>,
     ev_tx: Sender<Event>,
+    counters: &Counters,
 ) -> Result<(), String> {
     let host = host_name();
     for msg in rx.iter() {
+        let t = Instant::now();
         let (result, event) = match msg {
             DbMsg::Start { id, new_attempt } => (store.mark_running(&id, &host, new_attempt), None),
             DbMsg::Checkpoint {
@@ -227,6 +237,7 @@ pub(crate) fn writer_loop(
                 Some(Event::JobFailed { index, error }),
             ),
         };
+        Counters::add(&counters.writer_ns, t);
         if let Err(e) = result {
             let message = e.to_string();
             let _ = ev_tx.send(Event::StoreFailed {
