@@ -39,12 +39,13 @@ fn simulate_reaches_the_target_and_reports_pressures() {
         "pressure at the end of relaxation:",
     ] {
         let line = text.lines().find(|l| l.starts_with(label)).expect(label);
-        let value: f64 = line[label.len()..]
-            .trim()
-            .trim_end_matches("MPa")
-            .trim()
-            .parse()
-            .unwrap();
+        // "<value> MPa (last block mean <value> MPa)": both finite and positive.
+        let numbers: Vec<f64> = line[label.len()..]
+            .split(|c: char| c.is_whitespace() || c == '(' || c == ')')
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        assert_eq!(numbers.len(), 2, "{line}");
+        let value = numbers[0].min(numbers[1]);
         assert!(value.is_finite() && value > 0.0, "{line}");
     }
     for label in [

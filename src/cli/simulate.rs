@@ -122,12 +122,19 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let mut samples: Vec<Sample> = Vec::new();
     // Chunks of about 2e6 particle-steps keep the bar lively without cost.
     let chunk = (2_000_000 / job.particles.max(1) as u64).max(100);
+    // Instantaneous pressure (MPa) on the last step of each phase.
+    let mut end_pressure: Vec<(Phase, f64)> = Vec::new();
     let outcome = loop {
         if sim.is_done() {
             break Ok(());
         }
+        let phase = sim.phase();
         match sim.run(chunk, &mut samples) {
-            Ok(_) => {
+            Ok(status) => {
+                if status.phase_ended {
+                    let p = sim.units().stress_to_mpa(sim.last_observables().pressure());
+                    end_pressure.push((phase, p));
+                }
                 let o = sim.last_observables();
                 bar.set_position(sim.state().step);
                 bar.set_message(format!(
@@ -182,15 +189,26 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         "wall time: {wall:.2} s ({per:.2} ns per particle-step)"
     )?;
     writeln!(out, "final density: {:.6}", sim.density())?;
+    // The last step's value, and the mean of the last sample block beside it.
+    let at_end = |phase: Phase| {
+        let instant = end_pressure
+            .iter()
+            .find(|(p, _)| *p == phase)
+            .map(|(_, v)| *v);
+        match instant {
+            Some(v) => format!("{v:.2} MPa (last block mean {})", mpa(last_of(phase))),
+            None => "n/a".into(),
+        }
+    };
     writeln!(
         out,
         "pressure at the end of compression: {}",
-        mpa(last_of(Phase::Compression))
+        at_end(Phase::Compression)
     )?;
     writeln!(
         out,
         "pressure at the end of relaxation: {}",
-        mpa(last_of(Phase::PostRelax))
+        at_end(Phase::PostRelax)
     )?;
     if let Some(s) = last {
         writeln!(out, "coordination number: {:.3}", s.coordination)?;

@@ -5,21 +5,47 @@ use serde::{Deserialize, Serialize};
 use super::schedule::Phase;
 use super::units::Units;
 
+/// A compensated (Neumaier) running sum: blocks reach 10⁶ steps, and a plain
+/// sum would turn the mean of a constant (the density at fixed cell) into a
+/// value off in the 12th digit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Sum {
+    sum: f64,
+    compensation: f64,
+}
+
+impl Sum {
+    #[inline]
+    pub fn add(&mut self, v: f64) {
+        let t = self.sum + v;
+        if self.sum.abs() >= v.abs() {
+            self.compensation += (self.sum - t) + v;
+        } else {
+            self.compensation += (v - t) + self.sum;
+        }
+        self.sum = t;
+    }
+
+    pub fn value(&self) -> f64 {
+        self.sum + self.compensation
+    }
+}
+
 /// Per-step observables, summed over a block of steps (reduced units).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct BlockAccumulator {
     pub steps: u64,
-    pub time: f64,
-    pub density: f64,
-    pub side: f64,
+    pub time: Sum,
+    pub density: Sum,
+    pub side: Sum,
     /// Contact stress P_ab = (1/(d L²)) Σ F_a r_b: [xx, xy, yx, yy].
-    pub stress: [f64; 4],
+    pub stress: [Sum; 4],
     /// Kinetic stress (1/(d L²)) Σ m v_a v_b: [xx, xy, yy].
-    pub kinetic_stress: [f64; 3],
-    pub coordination: f64,
-    pub bonds: f64,
-    pub kinetic_energy: f64,
-    pub rotational_energy: f64,
+    pub kinetic_stress: [Sum; 3],
+    pub coordination: Sum,
+    pub bonds: Sum,
+    pub kinetic_energy: Sum,
+    pub rotational_energy: Sum,
     /// Largest overlap over the block (a maximum, not a mean).
     pub max_overlap: f64,
 }
@@ -49,19 +75,19 @@ impl StepObservables {
 impl BlockAccumulator {
     pub fn add(&mut self, o: &StepObservables) {
         self.steps += 1;
-        self.time += o.time;
-        self.density += o.density;
-        self.side += o.side;
+        self.time.add(o.time);
+        self.density.add(o.density);
+        self.side.add(o.side);
         for k in 0..4 {
-            self.stress[k] += o.stress[k];
+            self.stress[k].add(o.stress[k]);
         }
         for k in 0..3 {
-            self.kinetic_stress[k] += o.kinetic_stress[k];
+            self.kinetic_stress[k].add(o.kinetic_stress[k]);
         }
-        self.coordination += o.coordination;
-        self.bonds += o.bonds;
-        self.kinetic_energy += o.kinetic_energy;
-        self.rotational_energy += o.rotational_energy;
+        self.coordination.add(o.coordination);
+        self.bonds.add(o.bonds);
+        self.kinetic_energy.add(o.kinetic_energy);
+        self.rotational_energy.add(o.rotational_energy);
         self.max_overlap = self.max_overlap.max(o.max_overlap);
     }
 
@@ -73,25 +99,28 @@ impl BlockAccumulator {
         phase_start_time: f64,
         units: &Units,
     ) -> Sample {
-        let k = 1.0 / self.steps.max(1) as f64;
+        let n = self.steps.max(1) as f64;
+        let mean = |v: &Sum| v.value() / n;
         let t_ns = units.time_ns();
-        let mpa = |v: f64| units.stress_to_mpa(v * k);
+        let mpa = |v: f64| units.stress_to_mpa(v);
+        let st = self.stress.map(|v| mean(&v));
+        let ks = self.kinetic_stress.map(|v| mean(&v));
         let s = Sample {
             step,
             phase,
-            time_ns: self.time * k * t_ns,
-            phase_time_ns: (self.time * k - phase_start_time) * t_ns,
-            density: self.density * k,
-            side_nm: units.length_to_nm(self.side * k),
-            pressure_mpa: mpa(0.5 * (self.stress[0] + self.stress[3])),
-            stress_xx_mpa: mpa(self.stress[0]),
-            stress_yy_mpa: mpa(self.stress[3]),
-            stress_xy_mpa: mpa(0.5 * (self.stress[1] + self.stress[2])),
-            kinetic_pressure_mpa: mpa(0.5 * (self.kinetic_stress[0] + self.kinetic_stress[2])),
-            coordination: self.coordination * k,
-            bonds: self.bonds * k,
-            kinetic_energy_zj: units.energy_to_zj(self.kinetic_energy * k),
-            rotational_energy_zj: units.energy_to_zj(self.rotational_energy * k),
+            time_ns: mean(&self.time) * t_ns,
+            phase_time_ns: (mean(&self.time) - phase_start_time) * t_ns,
+            density: mean(&self.density),
+            side_nm: units.length_to_nm(mean(&self.side)),
+            pressure_mpa: mpa(0.5 * (st[0] + st[3])),
+            stress_xx_mpa: mpa(st[0]),
+            stress_yy_mpa: mpa(st[3]),
+            stress_xy_mpa: mpa(0.5 * (st[1] + st[2])),
+            kinetic_pressure_mpa: mpa(0.5 * (ks[0] + ks[2])),
+            coordination: mean(&self.coordination),
+            bonds: mean(&self.bonds),
+            kinetic_energy_zj: units.energy_to_zj(mean(&self.kinetic_energy)),
+            rotational_energy_zj: units.energy_to_zj(mean(&self.rotational_energy)),
             max_overlap: self.max_overlap,
             block_steps: self.steps,
         };
