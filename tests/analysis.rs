@@ -262,6 +262,7 @@ fn synthetic(seeds: usize, rates: &[(&str, f64)]) -> CampaignData {
         density_step: 0.001,
         model: ModelParams::default(),
         rates: rate_data,
+        reference_rate: None,
     }
 }
 

@@ -41,4 +41,7 @@ pub struct CampaignData {
     pub model: ModelParams,
     /// Rates, fastest first.
     pub rates: Vec<RateData>,
+    /// The campaign's own reference rate for the rate law, if its spec names one.
+    #[serde(default)]
+    pub reference_rate: Option<String>,
 }

@@ -30,8 +30,8 @@ use stats::{spread, Resampler};
 /// Choices of the analysis.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AnalysisOptions {
-    /// Reference rate of Δp; default `v3`, or the slowest rate when the
-    /// campaign has no `v3`.
+    /// Reference rate of Δp; default the campaign spec's
+    /// `analysis.reference_rate`, else `v3`, else the slowest rate.
     pub reference: Option<String>,
     /// Density window of the rate law and of the coordination fit; default the
     /// upper half of the compression, [(ρ₀ + ρ_target)/2, ρ_target].
@@ -308,8 +308,8 @@ pub fn analyze(data: &CampaignData, options: &AnalysisOptions) -> AnalysisReport
         }
     }
 
-    // Reference rate.
-    let reference = match &options.reference {
+    // Reference rate: the option, else the campaign's own, else v3, else the slowest.
+    let reference = match options.reference.as_ref().or(data.reference_rate.as_ref()) {
         Some(name) => match usable.iter().find(|&&k| &data.rates[k].name == name) {
             Some(&k) => Some(k),
             None => {
@@ -446,7 +446,7 @@ pub fn analyze(data: &CampaignData, options: &AnalysisOptions) -> AnalysisReport
             // The regular packings span k = 3 (honeycomb) to 6 (hexagonal):
             // the asymptote is drawn where the fitted k_av lies in that range.
             let mut curve = Vec::new();
-            for step in 0..=2000 {
+            for step in 0..=2800 {
                 let rho = 0.5 + step as f64 * 0.00025;
                 let k = a + b * rho * rho;
                 if (3.0..=6.0).contains(&k) {
@@ -458,7 +458,7 @@ pub fn analyze(data: &CampaignData, options: &AnalysisOptions) -> AnalysisReport
             }
             if curve.is_empty() {
                 notes.push(format!(
-                    "asymptote: the fitted k_av = {a:.3} + {b:.3} ρ² never lies between 3 and 6 for ρ in [0.5, 1]"
+                    "asymptote: the fitted k_av = {a:.3} + {b:.3} ρ² never lies between 3 and 6 for ρ in [0.5, 1.2]"
                 ));
             }
             let mut density_errors = Vec::new();

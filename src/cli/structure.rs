@@ -36,6 +36,10 @@ pub struct StructureArgs {
     /// for a scene without it.
     #[arg(long)]
     pub no_hamaker: bool,
+    /// Large-strain correction c_H of the Hertz law, which sets the
+    /// equilibrium overlap of the neighbours (as `sweep simulate --c-h`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub c_h: Option<f64>,
     #[arg(long, value_enum, default_value_t = StructureFormat::Lammps)]
     pub format: StructureFormat,
     /// Output file.
@@ -48,6 +52,9 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
     job.particles = args.particles;
     job.protocol.initial_density = args.density;
     job.model.laws.hamaker.enabled &= !args.no_hamaker;
+    if let Some(c_h) = args.c_h {
+        job.model.laws.elastic.c_h = c_h;
+    }
     job.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
     let c = Coefficients::new(&job.model);
     let side = side_for_density(job.particles, args.density);

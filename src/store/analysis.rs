@@ -111,6 +111,7 @@ impl Store {
             density_step: spec.protocol.sampling.density_step,
             model: spec.model.clone(),
             rates,
+            reference_rate: spec.analysis.reference_rate.clone(),
         })
     }
 

@@ -28,6 +28,24 @@ pub struct SweepSpec {
     pub protocol: Protocol,
     /// The strain rates, each with its seeds.
     pub rates: Vec<RateSpec>,
+    /// Defaults of `sweep analyze` for this campaign (not part of any job's identity).
+    #[serde(default, skip_serializing_if = "AnalysisDefaults::is_empty")]
+    pub analysis: AnalysisDefaults,
+}
+
+/// Per-campaign defaults of the analysis; command-line options override them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisDefaults {
+    /// Reference rate of the rate law (by name; default `v3`, or the slowest rate).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_rate: Option<String>,
+}
+
+impl AnalysisDefaults {
+    fn is_empty(&self) -> bool {
+        self.reference_rate.is_none()
+    }
 }
 
 /// One strain rate of a campaign.
@@ -165,6 +183,18 @@ impl SweepSpec {
         probe
             .validate()
             .map_err(|e| invalid(&e.path, format!("must be {}, got {}", e.expected, e.found)))?;
+        if let Some(r) = &self.analysis.reference_rate {
+            if !self.rates.iter().any(|x| &x.name == r) {
+                let names: Vec<&str> = self.rates.iter().map(|x| x.name.as_str()).collect();
+                return Err(invalid(
+                    "analysis.reference_rate",
+                    format!(
+                        "must name one of the rates ({}), got {r:?}",
+                        names.join(", ")
+                    ),
+                ));
+            }
+        }
         let mut names = std::collections::BTreeSet::new();
         for (k, rate) in self.rates.iter().enumerate() {
             let at = |field: &str| format!("rates[{k}].{field}");
