@@ -4,7 +4,8 @@ CREATE TABLE analysis_reports (
     campaign_id  INTEGER PRIMARY KEY REFERENCES campaigns(id),
     created_at   TEXT NOT NULL,
     options_json TEXT NOT NULL,
-    report_json  TEXT NOT NULL     -- the whole AnalysisReport, for `sweep plot`
+    report_json  TEXT NOT NULL,    -- the whole AnalysisReport as JSON (NaN written as null)
+    report_bytes BLOB NOT NULL     -- the same, exactly (bincode), read back by `sweep plot`
 );
 
 -- Ensemble averages over finished jobs (MODEL.md §5.1).

@@ -6,6 +6,7 @@
 pub mod analysis;
 pub mod cli;
 pub mod engine;
+pub mod plot;
 pub mod runner;
 pub mod store;
 pub mod sweep;

@@ -276,8 +276,10 @@ fn analyze_recovers_the_synthetic_campaign() {
         ("v5", 6.8e4),
     ];
     let data = synthetic(6, &rates);
-    let mut options = AnalysisOptions::default();
-    options.bootstrap = 50;
+    let options = AnalysisOptions {
+        bootstrap: 50,
+        ..Default::default()
+    };
     let r = analyze(&data, &options);
     let law = r.rate_law.as_ref().expect("rate law");
     assert_eq!(law.reference, "v3");
@@ -356,8 +358,10 @@ fn degenerate_campaigns_get_notes_not_panics() {
 
     // A reference that does not exist.
     let data = synthetic(3, &rates);
-    let mut options = AnalysisOptions::default();
-    options.reference = Some("v9".into());
+    let options = AnalysisOptions {
+        reference: Some("v9".into()),
+        ..Default::default()
+    };
     let r = analyze(&data, &options);
     assert!(r.notes.iter().any(|n| n.contains("v9")), "{:?}", r.notes);
 }

@@ -109,7 +109,10 @@ fn plan_of_the_paper_reports_291_jobs() {
             .lines()
             .find(|l| l.starts_with(rate))
             .unwrap_or_else(|| panic!("{rate} missing"));
-        assert!(line.split_whitespace().nth(3) == Some(&seeds.to_string()), "{line}");
+        assert!(
+            line.split_whitespace().nth(3) == Some(&seeds.to_string()),
+            "{line}"
+        );
     }
     assert!(text.contains("1.3274e12"), "{text}");
 }
@@ -161,14 +164,7 @@ fn sigkill_mid_job_then_resume_gives_identical_samples() {
 
     let db = temp_db(&dir, "killed.sqlite");
     let db_arg = db.to_str().unwrap().to_string();
-    let mut child = sweep_child(&[
-        "run",
-        SMOKE,
-        "--db",
-        &db_arg,
-        "--checkpoint-every",
-        "0.05",
-    ]);
+    let mut child = sweep_child(&["run", SMOKE, "--db", &db_arg, "--checkpoint-every", "0.05"]);
     // Kill after the third committed checkpoint: the longest jobs are mid-run.
     wait_for_lines(&mut stderr_lines(&mut child), "checkpoint ", 3);
     child.kill().unwrap(); // SIGKILL
@@ -182,7 +178,10 @@ fn sigkill_mid_job_then_resume_gives_identical_samples() {
 
     let err = run_to_completion(&db, &[]);
     assert!(err.contains("resume "), "{err}");
-    assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 8);
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"),
+        8
+    );
     assert_eq!(samples_hash(&db), samples_hash(&reference));
 }
 
@@ -207,7 +206,10 @@ fn ctrl_c_checkpoints_and_says_how_to_resume() {
     let text = lines.join("\n");
     assert!(text.contains("(interrupted)"), "{text}");
     assert!(text.contains("again to resume"), "{text}");
-    assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'running'"), 0);
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'running'"),
+        0
+    );
     run_to_completion(&db, &[]);
     assert_eq!(samples_hash(&db), samples_hash(&reference));
 }
@@ -217,7 +219,16 @@ fn second_writer_is_refused_while_readers_work() {
     let dir = tempfile::tempdir().unwrap();
     let db = temp_db(&dir, "busy.sqlite");
     let db_arg = db.to_str().unwrap().to_string();
-    let mut first = sweep_child(&["run", SMOKE, "--db", &db_arg, "--checkpoint-every", "0.05", "--jobs", "1"]);
+    let mut first = sweep_child(&[
+        "run",
+        SMOKE,
+        "--db",
+        &db_arg,
+        "--checkpoint-every",
+        "0.05",
+        "--jobs",
+        "1",
+    ]);
     let mut stderr = stderr_lines(&mut first);
     wait_for_lines(&mut stderr, "checkpoint ", 1);
     // A second writer: refused, and it changes nothing.
@@ -227,20 +238,35 @@ fn second_writer_is_refused_while_readers_work() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(err.contains("another `sweep run` is writing to this database"), "{err}");
+    assert!(
+        err.contains("another `sweep run` is writing to this database"),
+        "{err}"
+    );
     // Readers work while the first one writes.
     let out = sweep()
-        .args(["query", "--db", &db_arg, "SELECT COUNT(*) AS n FROM samples"])
+        .args([
+            "query",
+            "--db",
+            &db_arg,
+            "SELECT COUNT(*) AS n FROM samples",
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let out = sweep().args(["status", "--db", &db_arg]).output().unwrap();
     assert!(out.status.success());
     assert!(String::from_utf8(out.stdout).unwrap().contains("running"));
     stderr.for_each(drop);
     let code = first.wait().unwrap();
     assert!(code.success());
-    assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 8);
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"),
+        8
+    );
 }
 
 #[test]
@@ -259,7 +285,10 @@ fn query_is_read_only_and_formats() {
         "PRAGMA query_only = OFF; DELETE FROM jobs",
         "ATTACH DATABASE 'other.sqlite' AS o",
     ] {
-        let out = sweep().args(["query", "--db", db_arg, sql]).output().unwrap();
+        let out = sweep()
+            .args(["query", "--db", db_arg, sql])
+            .output()
+            .unwrap();
         assert!(!out.status.success(), "{sql} was accepted");
         let err = String::from_utf8(out.stderr).unwrap();
         assert!(
@@ -273,14 +302,23 @@ fn query_is_read_only_and_formats() {
     assert_eq!(samples_hash(&db), before);
 
     let sql = "SELECT rate, COUNT(*) AS n FROM densification GROUP BY rate ORDER BY rate";
-    let csv = sweep().args(["query", "--db", db_arg, "--format", "csv", sql]).output().unwrap();
+    let csv = sweep()
+        .args(["query", "--db", db_arg, "--format", "csv", sql])
+        .output()
+        .unwrap();
     let csv = String::from_utf8(csv.stdout).unwrap();
     assert!(csv.starts_with("rate,n\ns1,"), "{csv}");
-    let json = sweep().args(["query", "--db", db_arg, "--format", "json", sql]).output().unwrap();
+    let json = sweep()
+        .args(["query", "--db", db_arg, "--format", "json", sql])
+        .output()
+        .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
     assert_eq!(v.as_array().unwrap().len(), 4);
     assert!(v[0]["n"].as_i64().unwrap() > 10);
-    let table = sweep().args(["query", "--db", db_arg, sql]).output().unwrap();
+    let table = sweep()
+        .args(["query", "--db", db_arg, sql])
+        .output()
+        .unwrap();
     let table = String::from_utf8(table.stdout).unwrap();
     assert!(table.contains("(4 rows)"), "{table}");
 }
@@ -304,25 +342,54 @@ fn failures_are_isolated_listed_and_retried() {
     let out = sweep().args(args).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(err.contains("FAILED boom seed 7") && err.contains("instability"), "{err}");
+    assert!(
+        err.contains("FAILED boom seed 7") && err.contains("instability"),
+        "{err}"
+    );
     assert!(err.contains("--retry-failed"), "{err}");
-    assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 2);
-    assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'failed' AND error LIKE '%overlap%'"), 1);
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"),
+        2
+    );
+    assert_eq!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM jobs WHERE status = 'failed' AND error LIKE '%overlap%'"
+        ),
+        1
+    );
 
-    let status = sweep().args(["status", "--db", db.to_str().unwrap()]).output().unwrap();
+    let status = sweep()
+        .args(["status", "--db", db.to_str().unwrap()])
+        .output()
+        .unwrap();
     let text = String::from_utf8(status.stdout).unwrap();
-    assert!(text.contains("failures:") && text.contains("boom seed 7"), "{text}");
+    assert!(
+        text.contains("failures:") && text.contains("boom seed 7"),
+        "{text}"
+    );
 
     // Without --retry-failed the failure is skipped (and still reported).
     let out = sweep().args(args).output().unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8(out.stderr).unwrap().contains("1 failed skipped"));
-    assert_eq!(count(&db, "SELECT attempts FROM jobs WHERE status = 'failed'"), 1);
+    assert!(String::from_utf8(out.stderr)
+        .unwrap()
+        .contains("1 failed skipped"));
+    assert_eq!(
+        count(&db, "SELECT attempts FROM jobs WHERE status = 'failed'"),
+        1
+    );
     // With it, the job runs again (and fails again, deterministically).
     let out = sweep().args(args).arg("--retry-failed").output().unwrap();
     assert!(!out.status.success());
-    assert_eq!(count(&db, "SELECT attempts FROM jobs WHERE status = 'failed'"), 2);
-    assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 2);
+    assert_eq!(
+        count(&db, "SELECT attempts FROM jobs WHERE status = 'failed'"),
+        2
+    );
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"),
+        2
+    );
 }
 
 #[test]
@@ -358,7 +425,10 @@ fn job_identity_follows_parameters_only() {
         .output()
         .unwrap();
     assert!(out.status.success());
-    assert_eq!(count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"), 16);
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"),
+        16
+    );
     assert_eq!(count(&db, "SELECT COUNT(*) FROM campaigns"), 2);
     // The first campaign's samples are untouched.
     let conn = Connection::open(&db).unwrap();

@@ -43,7 +43,9 @@ fn poisson_ratio_outside_its_range() {
 #[test]
 fn negative_strain() {
     check(
-        &spec(r#""rates": [{"name": "v1", "strain_per_step": 1e-5, "seeds": 2}, {"name": "v2", "strain_per_step": -1e-7, "seeds": 1}]"#),
+        &spec(
+            r#""rates": [{"name": "v1", "strain_per_step": 1e-5, "seeds": 2}, {"name": "v2", "strain_per_step": -1e-7, "seeds": 1}]"#,
+        ),
         &["rates[1].strain_per_step", "(0, 1e-2)", "-0.0000001"],
     );
 }
@@ -54,7 +56,11 @@ fn target_density_not_above_initial() {
         &spec(&format!(
             r#""protocol": {{"initial_density": 0.5, "target_density": 0.45}}, {RATES}"#
         )),
-        &["protocol.target_density", "above initial_density (0.5)", "0.45"],
+        &[
+            "protocol.target_density",
+            "above initial_density (0.5)",
+            "0.45",
+        ],
     );
 }
 
@@ -64,7 +70,11 @@ fn unknown_field() {
         &spec(&format!(
             r#""model": {{"laws": {{"hamaker": {{"constant": 1e-19}}}}}}, {RATES}"#
         )),
-        &["model.laws.hamaker", "unknown field `constant`", "constant_j"],
+        &[
+            "model.laws.hamaker",
+            "unknown field `constant`",
+            "constant_j",
+        ],
     );
 }
 
@@ -112,7 +122,9 @@ fn no_rates_and_zero_seeds_and_duplicates() {
         &["rates[0].seeds[2]", "unique", "3 twice"],
     );
     check(
-        &spec(r#""rates": [{"name": "v1", "strain_per_step": 1e-5, "seeds": 1}, {"name": "v1", "strain_per_step": 1e-6, "seeds": 1}]"#),
+        &spec(
+            r#""rates": [{"name": "v1", "strain_per_step": 1e-5, "seeds": 1}, {"name": "v1", "strain_per_step": 1e-6, "seeds": 1}]"#,
+        ),
         &["rates[1].name", "unique", "\"v1\""],
     );
     check(
@@ -138,18 +150,28 @@ fn missing_file() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
-    assert!(err.contains("sweeps/does-not-exist.json") && err.contains("cannot read"), "{err}");
+    assert!(
+        err.contains("sweeps/does-not-exist.json") && err.contains("cannot read"),
+        "{err}"
+    );
 }
 
 #[test]
 fn shipped_specs_are_valid() {
-    for (spec, jobs) in [("sweeps/paper.json", "291 jobs"), ("sweeps/smoke.json", "jobs")] {
+    for (spec, jobs) in [
+        ("sweeps/paper.json", "291 jobs"),
+        ("sweeps/smoke.json", "jobs"),
+    ] {
         let out = Command::cargo_bin("sweep")
             .unwrap()
             .args(["plan", "--no-calibrate", spec])
             .output()
             .unwrap();
-        assert!(out.status.success(), "{spec}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{spec}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let text = String::from_utf8(out.stdout).unwrap();
         assert!(text.contains(jobs), "{text}");
     }

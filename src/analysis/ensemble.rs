@@ -17,7 +17,7 @@ pub struct EnsembleCurve {
     pub sem: Vec<f64>,
     pub count: Vec<usize>,
     /// Mean coordination number at each x (densification curves only).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(default)]
     pub coordination: Vec<f64>,
 }
 

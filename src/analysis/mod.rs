@@ -449,12 +449,27 @@ pub fn analyze(data: &CampaignData, options: &AnalysisOptions) -> AnalysisReport
             for step in 0..=2800 {
                 let rho = 0.5 + step as f64 * 0.00025;
                 let k = a + b * rho * rho;
-                if (3.0..=6.0).contains(&k) {
+                if rho >= window[0] && (3.0..=6.0).contains(&k) {
                     curve.push((
                         rho,
                         units.stress_to_mpa(asymptote::pressure(&coefficients, rho, k)),
                     ));
                 }
+            }
+            // Keep the high-pressure branch: from the last minimum of the
+            // pressure on (where k_av still rises steeply the regular density
+            // outruns ρ and the formula falls before it rises).
+            if let Some(k_min) = (0..curve.len())
+                .rev()
+                .find(|&k| k == 0 || curve[k - 1].1 > curve[k].1)
+            {
+                if k_min > 0 {
+                    notes.push(format!(
+                        "asymptote: its high-pressure branch starts at ρ = {:.3} (below, k_av(ρ) rises faster than the regular packing allows)",
+                        curve[k_min].0
+                    ));
+                }
+                curve.drain(..k_min);
             }
             if curve.is_empty() {
                 notes.push(format!(

@@ -3,6 +3,7 @@
 
 pub mod analyze;
 pub mod campaign;
+pub mod plot;
 pub mod query;
 pub mod simulate;
 pub mod structure;
@@ -32,6 +33,8 @@ pub enum Command {
     Query(query::QueryArgs),
     /// Ensemble averages, the relaxation law, the rate law and the asymptote.
     Analyze(analyze::AnalyzeArgs),
+    /// Draw the study's six figures from a campaign's analysis.
+    Plot(plot::PlotArgs),
     /// Write a job's initial structure (LAMMPS data file or CSV).
     Structure(structure::StructureArgs),
 }
@@ -46,6 +49,7 @@ pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Status(args) => ok(campaign::status(&args)),
         Command::Query(args) => ok(query::run(&args)),
         Command::Analyze(args) => ok(analyze::run(&args)),
+        Command::Plot(args) => ok(plot::run(&args)),
         Command::Structure(args) => ok(structure::run(&args)),
     }
 }

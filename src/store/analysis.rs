@@ -115,24 +115,28 @@ impl Store {
         })
     }
 
-    /// The stored report of a campaign's last analysis.
+    /// The stored report of a campaign's last analysis (read back exactly,
+    /// NaN included, from its binary copy).
     pub fn analysis_report(&self, campaign_id: i64) -> Result<Option<AnalysisReport>> {
-        let json: Option<String> = self
+        let bytes: Option<Vec<u8>> = self
             .conn
             .query_row(
-                "SELECT report_json FROM analysis_reports WHERE campaign_id = ?1",
+                "SELECT report_bytes FROM analysis_reports WHERE campaign_id = ?1",
                 [campaign_id],
                 |r| r.get(0),
             )
             .optional()
             .map_err(|e| self.sql(e))?;
-        json.map(|j| {
-            serde_json::from_str(&j).map_err(|e| StoreError::Other {
-                path: self.path.clone(),
-                message: format!("stored analysis report does not parse: {e}"),
+        bytes
+            .map(|b| {
+                bincode::serde::decode_from_slice(&b, bincode::config::standard())
+                    .map(|(report, _)| report)
+                    .map_err(|e| StoreError::Other {
+                        path: self.path.clone(),
+                        message: format!("stored analysis report does not decode: {e}"),
+                    })
             })
-        })
-        .transpose()
+            .transpose()
     }
 
     /// Replace a campaign's analysis results, in one transaction.
@@ -162,12 +166,14 @@ impl Store {
             .map_err(sql)?;
         }
         tx.execute(
-            "INSERT INTO analysis_reports (campaign_id, created_at, options_json, report_json)
-             VALUES (?1, strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), ?2, ?3)",
+            "INSERT INTO analysis_reports (campaign_id, created_at, options_json, report_json, report_bytes)
+             VALUES (?1, strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), ?2, ?3, ?4)",
             params![
                 campaign_id,
                 serde_json::to_string(&report.options).expect("serialises"),
-                serde_json::to_string(report).expect("serialises")
+                serde_json::to_string(report).expect("serialises"),
+                bincode::serde::encode_to_vec(report, bincode::config::standard())
+                    .expect("serialises")
             ],
         )
         .map_err(sql)?;

@@ -1,0 +1,126 @@
+//! `sweep plot`: the study's six figures from a campaign's analysis.
+
+use std::path::PathBuf;
+
+use anyhow::Context as _;
+use clap::{Args, ValueEnum};
+
+use crate::analysis::{self, AnalysisOptions};
+use crate::plot::{self, Format, PlotOptions};
+use crate::store::Store;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PlotFormat {
+    Png,
+    Svg,
+}
+
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// Database (default: the most recently written results/*.sqlite).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Campaign name (default: the latest campaign in the database).
+    #[arg(long)]
+    pub campaign: Option<String>,
+    /// Directory for the figures (created if missing).
+    #[arg(long, default_value = "figures")]
+    pub out: PathBuf,
+    /// Image format (1200×800 PNG, or SVG).
+    #[arg(long, value_enum, default_value_t = PlotFormat::Png)]
+    pub format: PlotFormat,
+    /// Rate of figure 1, pressure against time (default: v1, or the fastest
+    /// rate with finished jobs).
+    #[arg(long)]
+    pub rate: Option<String>,
+    /// Run the analysis again (with the stored report's options, or the
+    /// defaults) instead of drawing the stored report.
+    #[arg(long)]
+    pub reanalyze: bool,
+}
+
+pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
+    let db = super::campaign::resolve_db(&args.db)?;
+    let (data, stored) = {
+        let store = Store::open(&db)?;
+        let (id, name) = store
+            .find_campaign(args.campaign.as_deref())?
+            .with_context(|| match &args.campaign {
+                Some(c) => format!("{}: no campaign named {c:?}", db.display()),
+                None => format!(
+                    "{}: no campaign yet (run `sweep run SPEC` first)",
+                    db.display()
+                ),
+            })?;
+        let data = store.campaign_data(id)?;
+        if data.rates.iter().all(|r| r.jobs.is_empty()) {
+            anyhow::bail!(
+                "{}: campaign {name} has no finished job yet: nothing to plot",
+                db.display()
+            );
+        }
+        let stored = store.analysis_report(id);
+        (data, stored)
+    };
+    if let Some(rate) = &args.rate {
+        match data.rates.iter().find(|r| &r.name == rate) {
+            None => {
+                let names: Vec<&str> = data.rates.iter().map(|r| r.name.as_str()).collect();
+                anyhow::bail!(
+                    "--rate: campaign {} has no rate {rate:?} (rates: {})",
+                    data.campaign,
+                    names.join(", ")
+                );
+            }
+            Some(r) if r.jobs.is_empty() => {
+                anyhow::bail!("--rate: rate {rate} has no finished job yet");
+            }
+            Some(_) => {}
+        }
+    }
+    let report = match stored {
+        Ok(Some(report)) if !args.reanalyze => {
+            let done_now: usize = data.rates.iter().map(|r| r.jobs.len()).sum();
+            let done_then: usize = report.rates.iter().map(|r| r.jobs_done).sum();
+            if done_now != done_then {
+                eprintln!(
+                    "warning: the stored analysis covers {done_then} finished jobs, the database now has {done_now}: \
+                     figure 1 shows them all, the others the stored analysis (run `sweep analyze` or pass --reanalyze)"
+                );
+            }
+            report
+        }
+        Ok(stored) => {
+            let options = stored.map(|r| r.options).unwrap_or_default();
+            super::analyze::analyze_db(&db, Some(data.campaign.as_str()), &options)?
+        }
+        Err(e) if args.reanalyze => {
+            eprintln!("warning: {e}; analysing again with the default options");
+            super::analyze::analyze_db(
+                &db,
+                Some(data.campaign.as_str()),
+                &AnalysisOptions::default(),
+            )?
+        }
+        Err(e) => {
+            // Not fatal, and the stored analysis is left as it is.
+            eprintln!(
+                "warning: {e}; drawing from a fresh analysis with the default options (not stored; \
+                 --reanalyze stores it)"
+            );
+            analysis::analyze(&data, &AnalysisOptions::default())
+        }
+    };
+    let format = match args.format {
+        PlotFormat::Png => Format::Png,
+        PlotFormat::Svg => Format::Svg,
+    };
+    let options = PlotOptions {
+        pressure_time_rate: args.rate.clone(),
+        ..PlotOptions::default()
+    };
+    for path in plot::draw_all_with(&report, &data, &args.out, format, &options)? {
+        println!("{}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,167 @@
+//! Figure 2: densification curves p(ρ) with ±s.e.m. bands and the
+//! high-density asymptote; a second panel zooms on the low pressures.
+
+use plotters::style::{Color, BLACK};
+
+use super::render::{Axis, Figure, Layer, Panel, Stroke};
+use super::Context;
+use crate::analysis::ensemble::EnsembleCurve;
+
+/// Fraction of the highest pressure shown by the zoom panel.
+const ZOOM: f64 = 0.1;
+
+/// v1, v3, v5 where they have data; in place of those missing (or for
+/// other names), the fastest, middle and slowest rates; fastest first.
+pub(crate) fn selection<'a>(ctx: &Context<'a>) -> Vec<&'a EnsembleCurve> {
+    let curves = ctx.densification();
+    let mut chosen: Vec<&EnsembleCurve> = ["v1", "v3", "v5"]
+        .iter()
+        .filter_map(|n| curves.iter().copied().find(|c| c.rate == *n))
+        .collect();
+    let n = curves.len();
+    for k in [0, n / 2, n.saturating_sub(1)] {
+        if chosen.len() >= 3.min(n) {
+            break;
+        }
+        if let Some(c) = curves.get(k) {
+            if !chosen.iter().any(|x| x.rate == c.rate) {
+                chosen.push(c);
+            }
+        }
+    }
+    chosen.sort_by(|a, b| {
+        ctx.strain_rate(&b.rate)
+            .total_cmp(&ctx.strain_rate(&a.rate))
+    });
+    chosen
+}
+
+fn band(c: &EnsembleCurve) -> Vec<(f64, f64, f64)> {
+    (0..c.x.len())
+        .filter(|&i| c.sem[i].is_finite() && c.count[i] > 1)
+        .map(|i| (c.x[i], c.mean[i] - c.sem[i], c.mean[i] + c.sem[i]))
+        .collect()
+}
+
+pub(crate) fn figure(ctx: &Context) -> Figure {
+    let r = ctx.report;
+    let mut notes = Vec::new();
+    let chosen = selection(ctx);
+    let rho0 = r.initial_density;
+    let x_hi = r.target_density + 0.005;
+
+    let mut layers = Vec::new();
+    let mut p_max = f64::NEG_INFINITY;
+    let mut p_min: f64 = 0.0;
+    for c in &chosen {
+        let color = ctx.color(&c.rate);
+        let b = band(c);
+        if b.is_empty() {
+            notes.push(format!("{}: one run, so no error band", c.rate));
+        }
+        for &(_, lo, hi) in &b {
+            p_max = p_max.max(hi);
+            p_min = p_min.min(lo);
+        }
+        for &m in &c.mean {
+            p_max = p_max.max(m);
+            p_min = p_min.min(m);
+        }
+        layers.push(Layer::Band {
+            rows: b,
+            color: color.mix(0.25),
+            label: None,
+        });
+        let runs = c.count.iter().copied().max().unwrap_or(0);
+        layers.push(Layer::line(
+            c.x.iter().copied().zip(c.mean.iter().copied()).collect(),
+            Stroke::solid(color, 3),
+            Some(format!(
+                "{}, {runs} runs, ±1 s.e.m.",
+                ctx.rate_label(&c.rate)
+            )),
+        ));
+    }
+    match &r.asymptote {
+        Some(a) => layers.push(Layer::guide(
+            a.curve.clone(),
+            Stroke::dashed(BLACK, 2),
+            Some(format!(
+                "asymptote: regular packing, k_av = {:.2} + {:.2}ρ²",
+                a.a, a.b
+            )),
+        )),
+        None => {
+            notes.push(ctx.missing("asymptote not computed", "asymptote"));
+        }
+    }
+    for c in &chosen {
+        notes.extend(
+            ctx.notes_about(&[&format!("{}: ", c.rate)])
+                .into_iter()
+                .filter(|n| n.contains("partial")),
+        );
+    }
+
+    let has_data = p_max.is_finite();
+    let p_max = if has_data { p_max } else { 1.0 };
+    let x_axis = || Axis::linear("density ρ").with_range(rho0, x_hi);
+    let mut main = Panel::new(
+        x_axis(),
+        Axis::linear("pressure p (MPa)").with_range(p_min.min(0.0) - 0.02 * p_max, 1.12 * p_max),
+    );
+    main.caption = Some("full range".into());
+    main.layers = layers.clone();
+
+    // Zoom: the densities where some curve is still below ZOOM × the maximum.
+    let limit = ZOOM * p_max;
+    let rho_z = chosen
+        .iter()
+        .filter_map(|c| {
+            c.x.iter()
+                .zip(&c.mean)
+                .filter(|(_, &m)| m <= limit)
+                .map(|(&x, _)| x)
+                .fold(None, |a: Option<f64>, x| Some(a.map_or(x, |a| a.max(x))))
+        })
+        .fold(rho0 + 0.05, f64::max);
+    let rho_z = (rho_z + 0.02).min(x_hi);
+    let zoom_lo = chosen
+        .iter()
+        .flat_map(|c| {
+            c.x.iter()
+                .zip(&c.mean)
+                .filter(|(&x, _)| x <= rho_z)
+                .map(|(_, &m)| m)
+        })
+        .fold(0.0f64, f64::min);
+    let mut zoom = Panel::new(
+        Axis::linear("density ρ").with_range(rho0, rho_z),
+        Axis::linear("pressure p (MPa)").with_range(zoom_lo - 0.05 * limit, limit),
+    );
+    zoom.caption = Some(format!(
+        "zoom: p < {:.0} % of the maximum ({:.0} MPa)",
+        ZOOM * 100.0,
+        limit
+    ));
+    zoom.layers = layers
+        .into_iter()
+        .map(|mut l| {
+            if let Layer::Line { label, .. } | Layer::Band { label, .. } = &mut l {
+                *label = None;
+            }
+            l
+        })
+        .collect();
+    if !has_data {
+        main.message = Some("no densification curve in the report".into());
+        zoom.message = Some("no data".into());
+    }
+    let mut fig = Figure::new(
+        format!("Densification p(ρ) — campaign {}", r.campaign),
+        vec![main, zoom],
+    );
+    fig.widths = vec![0.58, 0.42];
+    fig.notes = notes;
+    fig
+}

@@ -1,0 +1,462 @@
+//! The study's six figures, drawn from a campaign's analysis
+//! ([`AnalysisReport`]) and its data ([`CampaignData`]) as PNG or SVG.
+//!
+//! Architecture invariant: no SQL and no CLI here; the only I/O is writing
+//! the figure files. Every figure is always written: where the report lacks
+//! what a figure needs (no rate law, no asymptote, a single rate), the figure
+//! draws what exists and says in red what is missing and why.
+//!
+//! Each figure is first described (a [`render::Figure`] of panels and layers
+//! in data coordinates, built by one module per figure), then rendered.
+
+mod coordination;
+mod delta_p;
+mod densification;
+mod dynamic;
+mod pressure_time;
+mod relaxation;
+mod render;
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use crate::analysis::data::CampaignData;
+use crate::analysis::ensemble::EnsembleCurve;
+use crate::analysis::AnalysisReport;
+use render::{Figure, FONT};
+
+/// Output format of the figures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Png,
+    Svg,
+}
+
+impl Format {
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Png => "png",
+            Format::Svg => "svg",
+        }
+    }
+}
+
+/// Choices of the figures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotOptions {
+    /// The rate of figure 1 (default: `v1`, or the fastest rate with data).
+    pub pressure_time_rate: Option<String>,
+    /// Size of every figure in pixels.
+    pub size: (u32, u32),
+}
+
+impl Default for PlotOptions {
+    fn default() -> Self {
+        PlotOptions {
+            pressure_time_rate: None,
+            size: (1200, 800),
+        }
+    }
+}
+
+/// The figures' file stems, in order.
+pub const FIGURES: [&str; 6] = [
+    "fig1_pressure_time",
+    "fig2_densification",
+    "fig3_delta_p",
+    "fig4_dynamic_vs_rate",
+    "fig5_relaxation",
+    "fig6_coordination",
+];
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("{}: cannot create the figure directory: {source}", .path.display())]
+    Directory {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: drawing {figure} failed: {message}", .path.display())]
+    Draw {
+        path: PathBuf,
+        figure: &'static str,
+        message: String,
+    },
+    #[error("cannot register the DejaVu Sans font with plotters")]
+    Font,
+}
+
+/// Register DejaVu Sans as "sans-serif" (once; there is no system font lookup).
+fn ensure_font() -> Result<(), PlotError> {
+    static FONT_OK: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *FONT_OK.get_or_init(|| {
+        plotters::style::register_font(
+            FONT,
+            plotters::style::FontStyle::Normal,
+            dejavu::sans::regular(),
+        )
+        .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(PlotError::Font)
+    }
+}
+
+/// What the figure builders read.
+pub(crate) struct Context<'a> {
+    pub report: &'a AnalysisReport,
+    pub data: &'a CampaignData,
+    pub options: &'a PlotOptions,
+}
+
+/// Distinct colours (Tableau 10), one per rate in campaign order.
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+impl<'a> Context<'a> {
+    /// The colour of a rate, the same in every figure.
+    pub fn color(&self, rate: &str) -> RGBColor {
+        let k = self
+            .report
+            .rates
+            .iter()
+            .position(|r| r.rate == rate)
+            .or_else(|| self.data.rates.iter().position(|r| r.name == rate))
+            .unwrap_or(0);
+        PALETTE[k % PALETTE.len()]
+    }
+
+    /// Strain rate v (1/s) of a rate.
+    pub fn strain_rate(&self, rate: &str) -> f64 {
+        self.report
+            .rates
+            .iter()
+            .find(|r| r.rate == rate)
+            .map(|r| r.strain_rate_per_s)
+            .or_else(|| {
+                self.data
+                    .rates
+                    .iter()
+                    .find(|r| r.name == rate)
+                    .map(|r| r.strain_rate_per_s)
+            })
+            .unwrap_or(f64::NAN)
+    }
+
+    /// "s1 (v = 6.76·10⁹ s⁻¹)".
+    pub fn rate_label(&self, rate: &str) -> String {
+        format!(
+            "{rate} (v = {} s⁻¹)",
+            render::sci(self.strain_rate(rate), 3)
+        )
+    }
+
+    /// Densification curves with data, fastest first.
+    pub fn densification(&self) -> Vec<&'a EnsembleCurve> {
+        let mut c: Vec<&EnsembleCurve> = self
+            .report
+            .densification
+            .iter()
+            .filter(|c| !c.x.is_empty())
+            .collect();
+        c.sort_by(|a, b| {
+            self.strain_rate(&b.rate)
+                .total_cmp(&self.strain_rate(&a.rate))
+        });
+        c
+    }
+
+    /// The report's notes that contain any of `keys`.
+    pub fn notes_about(&self, keys: &[&str]) -> Vec<String> {
+        self.report
+            .notes
+            .iter()
+            .filter(|n| keys.iter().any(|k| n.contains(k)))
+            .cloned()
+            .collect()
+    }
+
+    /// "`what`: <the report's notes about `topic`, without their prefix>".
+    pub fn missing(&self, what: &str, topic: &str) -> String {
+        let prefix = format!("{topic}: ");
+        let why: Vec<&str> = self
+            .report
+            .notes
+            .iter()
+            .filter(|n| n.contains(topic))
+            .map(|n| n.strip_prefix(&prefix).unwrap_or(n))
+            .collect();
+        if why.is_empty() {
+            what.to_string()
+        } else {
+            format!("{what}: {}", why.join("; "))
+        }
+    }
+
+    /// The reference rate of Δp: the rate law's, else the one the options or
+    /// the campaign's spec name, else v3, else the slowest rate with data (as
+    /// the analysis chooses it).
+    pub fn reference(&self) -> Option<&'a EnsembleCurve> {
+        let curves = self.densification();
+        let by_name = |n: &str| curves.iter().copied().find(|c| c.rate == n);
+        if let Some(l) = &self.report.rate_law {
+            if let Some(c) = by_name(&l.reference) {
+                return Some(c);
+            }
+        }
+        if let Some(r) = self
+            .report
+            .options
+            .reference
+            .as_ref()
+            .or(self.data.reference_rate.as_ref())
+        {
+            return by_name(r);
+        }
+        by_name("v3").or_else(|| curves.last().copied())
+    }
+
+    /// The density window of the rate law and the coordination fit.
+    pub fn window(&self) -> [f64; 2] {
+        if let Some(l) = &self.report.rate_law {
+            return l.window;
+        }
+        if let Some(a) = &self.report.asymptote {
+            return a.window;
+        }
+        self.report.options.window.unwrap_or([
+            0.5 * (self.report.initial_density + self.report.target_density),
+            self.report.target_density,
+        ])
+    }
+}
+
+/// `n` values from `a` to `b`, evenly spaced (in log if `log`).
+pub(crate) fn grid(a: f64, b: f64, n: usize, log: bool) -> Vec<f64> {
+    let n = n.max(2);
+    (0..n)
+        .map(|k| {
+            let t = k as f64 / (n - 1) as f64;
+            if log {
+                (a.ln() + t * (b.ln() - a.ln())).exp()
+            } else {
+                a + t * (b - a)
+            }
+        })
+        .collect()
+}
+
+/// A value with its error, to about two significant digits of the error.
+pub(crate) fn pm(v: f64, e: f64) -> String {
+    if !v.is_finite() {
+        return "–".into();
+    }
+    let scale = if e.is_finite() && e > 0.0 { e } else { v.abs() };
+    let d = if scale > 0.0 {
+        (1 - scale.log10().floor() as i32).clamp(0, 6) as usize
+    } else {
+        2
+    };
+    if e.is_finite() && e > 0.0 {
+        format!("{v:.d$} ± {e:.d$}")
+    } else {
+        format!("{v:.d$}")
+    }
+}
+
+/// "v ± fit error [bootstrap error]", as `sweep analyze` prints it.
+pub(crate) fn with_bootstrap(v: f64, e: f64, boot: f64) -> String {
+    let s = pm(v, e);
+    if boot.is_finite() && v.is_finite() {
+        let scale = if e.is_finite() && e > 0.0 { e } else { v.abs() };
+        let d = if scale > 0.0 {
+            (1 - scale.log10().floor() as i32).clamp(0, 6) as usize
+        } else {
+            2
+        };
+        format!("{s} [{boot:.d$}]")
+    } else {
+        s
+    }
+}
+
+fn write_figure(
+    path: &Path,
+    format: Format,
+    size: (u32, u32),
+    fig: &Figure,
+) -> Result<(), render::DrawError> {
+    match format {
+        Format::Png => {
+            let root = BitMapBackend::new(path, size).into_drawing_area();
+            render::draw_figure(&root, fig)?;
+            root.present()?;
+        }
+        Format::Svg => {
+            let root = SVGBackend::new(path, size).into_drawing_area();
+            render::draw_figure(&root, fig)?;
+            root.present()?;
+        }
+    }
+    Ok(())
+}
+
+/// Describe figure `index` (0-based) and write it to `out_dir`.
+fn figure_file(
+    index: usize,
+    report: &AnalysisReport,
+    data: &CampaignData,
+    out_dir: &Path,
+    format: Format,
+    options: &PlotOptions,
+) -> Result<PathBuf, PlotError> {
+    ensure_font()?;
+    std::fs::create_dir_all(out_dir).map_err(|source| PlotError::Directory {
+        path: out_dir.to_path_buf(),
+        source,
+    })?;
+    let name = FIGURES[index];
+    let path = out_dir.join(format!("{name}.{}", format.extension()));
+    let ctx = Context {
+        report,
+        data,
+        options,
+    };
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let fig = match index {
+            0 => pressure_time::figure(&ctx),
+            1 => densification::figure(&ctx),
+            2 => delta_p::figure(&ctx),
+            3 => dynamic::figure(&ctx),
+            4 => relaxation::figure(&ctx),
+            _ => coordination::figure(&ctx),
+        };
+        write_figure(&path, format, options.size, &fig)
+    }));
+    let message = match result {
+        Ok(Ok(())) => return Ok(path),
+        Ok(Err(e)) => e.0,
+        Err(panic) => panic
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_else(|| "panic".into()),
+    };
+    Err(PlotError::Draw {
+        path,
+        figure: name,
+        message,
+    })
+}
+
+/// Figure 1: pressure against time over the whole job for one rate — every
+/// run thin and light, the ensemble mean thick, the three phases shaded.
+pub fn fig1_pressure_time(
+    report: &AnalysisReport,
+    data: &CampaignData,
+    out_dir: &Path,
+    format: Format,
+    options: &PlotOptions,
+) -> Result<PathBuf, PlotError> {
+    figure_file(0, report, data, out_dir, format, options)
+}
+
+/// Figure 2: densification curves p(ρ) of three rates with ±s.e.m. bands and
+/// the high-density asymptote, and a zoom on the low pressures.
+pub fn fig2_densification(
+    report: &AnalysisReport,
+    data: &CampaignData,
+    out_dir: &Path,
+    format: Format,
+    options: &PlotOptions,
+) -> Result<PathBuf, PlotError> {
+    figure_file(1, report, data, out_dir, format, options)
+}
+
+/// Figure 3: Δp(ρ) of each rate against the reference, the fits
+/// c_v (ρ − ρ₀)^β and the quasi-static line c₀ (ρ − ρ₀)^β.
+pub fn fig3_delta_p(
+    report: &AnalysisReport,
+    data: &CampaignData,
+    out_dir: &Path,
+    format: Format,
+    options: &PlotOptions,
+) -> Result<PathBuf, PlotError> {
+    figure_file(2, report, data, out_dir, format, options)
+}
+
+/// Figure 4: dynamic minus static pressure against strain rate (log axis),
+/// data and model, one series per density of [`crate::analysis::DYNAMIC_DENSITIES`].
+pub fn fig4_dynamic_vs_rate(
+    report: &AnalysisReport,
+    data: &CampaignData,
+    out_dir: &Path,
+    format: Format,
+    options: &PlotOptions,
+) -> Result<PathBuf, PlotError> {
+    figure_file(3, report, data, out_dir, format, options)
+}
+
+/// Figure 5: the ensemble relaxation p(t) of every rate (log time) with its
+/// fitted law.
+pub fn fig5_relaxation(
+    report: &AnalysisReport,
+    data: &CampaignData,
+    out_dir: &Path,
+    format: Format,
+    options: &PlotOptions,
+) -> Result<PathBuf, PlotError> {
+    figure_file(4, report, data, out_dir, format, options)
+}
+
+/// Figure 6: the coordination number k_av(ρ) of every rate with the fit a + bρ².
+pub fn fig6_coordination(
+    report: &AnalysisReport,
+    data: &CampaignData,
+    out_dir: &Path,
+    format: Format,
+    options: &PlotOptions,
+) -> Result<PathBuf, PlotError> {
+    figure_file(5, report, data, out_dir, format, options)
+}
+
+/// Draw the six figures into `out_dir` (created if missing) with the default
+/// options; returns the paths written, in order.
+pub fn draw_all(
+    report: &AnalysisReport,
+    data: &CampaignData,
+    out_dir: &Path,
+    format: Format,
+) -> Result<Vec<PathBuf>, PlotError> {
+    draw_all_with(report, data, out_dir, format, &PlotOptions::default())
+}
+
+/// [`draw_all`] with options.
+pub fn draw_all_with(
+    report: &AnalysisReport,
+    data: &CampaignData,
+    out_dir: &Path,
+    format: Format,
+    options: &PlotOptions,
+) -> Result<Vec<PathBuf>, PlotError> {
+    // Draw every figure even if one fails, then report the first failure.
+    let results: Vec<Result<PathBuf, PlotError>> = (0..FIGURES.len())
+        .map(|k| figure_file(k, report, data, out_dir, format, options))
+        .collect();
+    results.into_iter().collect()
+}
