@@ -12,7 +12,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sweep::engine::params::Laws;
-use sweep::engine::{JobParams, Phase, Simulation};
+use sweep::engine::{JobParams, Phase, Simulation, Structure};
 
 const N: usize = 1000;
 
@@ -49,6 +49,25 @@ fn scene(job: &JobParams, density: f64) -> Simulation {
         sim.run(2_000, &mut samples).unwrap();
         sim
     }
+}
+
+/// The state of `base` (positions, velocities, cell) as a fixed-cell scene
+/// of `job`'s laws: every law set starts from the same dissipated packing.
+fn rescene(base: &Simulation, job: &JobParams) -> Simulation {
+    let st = base.state();
+    let mut job = job.clone();
+    job.particles = N;
+    job.protocol.pre_relax_ns = 1e3;
+    job.protocol.target_density = 0.95;
+    let structure = Structure {
+        x: st.x.clone(),
+        y: st.y.clone(),
+        vx: st.vx.clone(),
+        vy: st.vy.clone(),
+        omega: st.omega.clone(),
+        side: st.side,
+    };
+    Simulation::with_structure(&job, structure).unwrap()
 }
 
 fn with_laws(on: [bool; 5]) -> JobParams {
@@ -99,6 +118,8 @@ fn steps(c: &mut Criterion) {
 }
 
 fn per_law(c: &mut Criterion) {
+    // One packing at density 0.9, compressed with the full model.
+    let base = scene(&with_laws([true; 5]), 0.9);
     let mut group = configure(c, "laws");
     let scenes: [(&str, [bool; 5]); 6] = [
         ("elastic", [true, false, false, false, false]),
@@ -109,24 +130,25 @@ fn per_law(c: &mut Criterion) {
         ("full", [true; 5]),
     ];
     for (name, on) in scenes {
-        bench_scene(&mut group, name, 0.9, scene(&with_laws(on), 0.9));
+        bench_scene(&mut group, name, 0.9, rescene(&base, &with_laws(on)));
     }
     group.finish();
 }
 
 fn off_costs_nothing(c: &mut Criterion) {
+    let packing = scene(&with_laws([true; 5]), 0.9);
     let mut group = configure(c, "off");
     // The same elastic+friction scene; viscous switched off (compiled out)
     // against viscous on with η = 0 (evaluated, adds exactly zero).
     let base = with_laws([true, false, true, false, false]);
     let mut zero_viscous = with_laws([true, true, true, false, false]);
     zero_viscous.model.material.shear_viscosity_pa_s = 0.0;
-    bench_scene(&mut group, "viscous-off", 0.9, scene(&base, 0.9));
+    bench_scene(&mut group, "viscous-off", 0.9, rescene(&packing, &base));
     bench_scene(
         &mut group,
         "viscous-on-eta0",
         0.9,
-        scene(&zero_viscous, 0.9),
+        rescene(&packing, &zero_viscous),
     );
     group.finish();
 }

@@ -65,13 +65,14 @@ impl AnalyzeArgs {
     }
 }
 
-/// Run the analysis of a campaign in `db` and store it; returns the report.
-pub fn analyze_db(
-    db: &std::path::Path,
+/// The campaign `campaign` (default: the latest) of an open database and its
+/// finished jobs; an error naming the database when there is nothing to `verb`.
+pub fn finished_jobs(
+    store: &Store,
     campaign: Option<&str>,
-    options: &AnalysisOptions,
-) -> anyhow::Result<AnalysisReport> {
-    let mut store = Store::open(db)?;
+    verb: &str,
+) -> anyhow::Result<(i64, crate::analysis::data::CampaignData)> {
+    let db = store.path();
     let (id, name) = store
         .find_campaign(campaign)?
         .with_context(|| match campaign {
@@ -84,10 +85,21 @@ pub fn analyze_db(
     let data = store.campaign_data(id)?;
     if data.rates.iter().all(|r| r.jobs.is_empty()) {
         anyhow::bail!(
-            "{}: campaign {name} has no finished job yet: nothing to analyse",
+            "{}: campaign {name} has no finished job yet: nothing to {verb}",
             db.display()
         );
     }
+    Ok((id, data))
+}
+
+/// Run the analysis of a campaign in `db` and store it; returns the report.
+pub fn analyze_db(
+    db: &std::path::Path,
+    campaign: Option<&str>,
+    options: &AnalysisOptions,
+) -> anyhow::Result<AnalysisReport> {
+    let mut store = Store::open(db)?;
+    let (id, data) = finished_jobs(&store, campaign, "analyse")?;
     let report = analysis::analyze(&data, options);
     store.save_analysis(id, &report)?;
     Ok(report)

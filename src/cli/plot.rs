@@ -2,7 +2,6 @@
 
 use std::path::PathBuf;
 
-use anyhow::Context as _;
 use clap::{Args, ValueEnum};
 
 use crate::analysis::{self, AnalysisOptions};
@@ -43,22 +42,7 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
     let db = super::campaign::resolve_db(&args.db)?;
     let (data, stored) = {
         let store = Store::open(&db)?;
-        let (id, name) = store
-            .find_campaign(args.campaign.as_deref())?
-            .with_context(|| match &args.campaign {
-                Some(c) => format!("{}: no campaign named {c:?}", db.display()),
-                None => format!(
-                    "{}: no campaign yet (run `sweep run SPEC` first)",
-                    db.display()
-                ),
-            })?;
-        let data = store.campaign_data(id)?;
-        if data.rates.iter().all(|r| r.jobs.is_empty()) {
-            anyhow::bail!(
-                "{}: campaign {name} has no finished job yet: nothing to plot",
-                db.display()
-            );
-        }
+        let (id, data) = super::analyze::finished_jobs(&store, args.campaign.as_deref(), "plot")?;
         let stored = store.analysis_report(id);
         (data, stored)
     };

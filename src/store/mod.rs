@@ -329,17 +329,7 @@ impl Store {
             source,
         };
         let tx = self.conn.transaction().map_err(sql)?;
-        insert_samples(&tx, job_id, samples).map_err(sql)?;
-        tx.execute(
-            &format!(
-                "INSERT INTO checkpoints (job_id, step, phase, bytes, created_at) VALUES (?1, ?2, ?3, ?4, {})
-                 ON CONFLICT (job_id) DO UPDATE SET step = excluded.step, phase = excluded.phase,
-                    bytes = excluded.bytes, created_at = excluded.created_at",
-                now_sql()
-            ),
-            params![job_id, step as i64, phase, bytes],
-        )
-        .map_err(sql)?;
+        write_progress(&tx, job_id, samples, step, phase, bytes).map_err(sql)?;
         tx.execute(
             "UPDATE jobs SET steps = ?2, wall_seconds = wall_seconds + ?3 WHERE id = ?1",
             params![job_id, step as i64, wall_seconds],
@@ -364,17 +354,7 @@ impl Store {
             source,
         };
         let tx = self.conn.transaction().map_err(sql)?;
-        insert_samples(&tx, job_id, samples).map_err(sql)?;
-        tx.execute(
-            &format!(
-                "INSERT INTO checkpoints (job_id, step, phase, bytes, created_at) VALUES (?1, ?2, 'done', ?3, {})
-                 ON CONFLICT (job_id) DO UPDATE SET step = excluded.step, phase = excluded.phase,
-                    bytes = excluded.bytes, created_at = excluded.created_at",
-                now_sql()
-            ),
-            params![job_id, step as i64, bytes],
-        )
-        .map_err(sql)?;
+        write_progress(&tx, job_id, samples, step, "done", bytes).map_err(sql)?;
         tx.execute(
             &format!(
                 "UPDATE jobs SET status = 'done', steps = ?2, wall_seconds = wall_seconds + ?3,
@@ -461,6 +441,29 @@ impl Store {
         rows.collect::<std::result::Result<_, _>>()
             .map_err(|e| self.sql(e))
     }
+}
+
+/// Inside a transaction: the samples since the last checkpoint and the new
+/// checkpoint (replacing the previous one).
+fn write_progress(
+    tx: &rusqlite::Transaction,
+    job_id: &str,
+    samples: &[Sample],
+    step: u64,
+    phase: &str,
+    bytes: &[u8],
+) -> rusqlite::Result<()> {
+    insert_samples(tx, job_id, samples)?;
+    tx.execute(
+        &format!(
+            "INSERT INTO checkpoints (job_id, step, phase, bytes, created_at) VALUES (?1, ?2, ?3, ?4, {})
+             ON CONFLICT (job_id) DO UPDATE SET step = excluded.step, phase = excluded.phase,
+                bytes = excluded.bytes, created_at = excluded.created_at",
+            now_sql()
+        ),
+        params![job_id, step as i64, phase, bytes],
+    )?;
+    Ok(())
 }
 
 fn insert_samples(
