@@ -2,8 +2,9 @@
 //! particle arrays, and the per-step observables built from their sums.
 //!
 //! The loops take slices cut to the particle count, so that the bounds checks
-//! hoist out of them; the kinetic sums of the observables are gathered in the
-//! second half kick instead of in a separate pass.
+//! hoist out of them. The reductions (the largest displacement, the kinetic
+//! sums) run in a pass of their own with several independent accumulators, so
+//! that the update loops carry no serial dependency and vectorise.
 
 use super::forces::PairStats;
 use super::observe::StepObservables;
@@ -48,7 +49,6 @@ pub fn kick_drift(
     let (angle, omega) = (&mut p.angle[..n], &mut p.omega[..n]);
     let (fx, fy, torque) = (&p.fx[..n], &p.fy[..n], &p.torque[..n]);
     let (bx, by) = (&build_x[..n], &build_y[..n]);
-    let mut max_disp2 = 0.0f64;
     for k in 0..n {
         let u = vx[k] + kick.half * fx[k];
         let v = vy[k] + kick.half * fy[k];
@@ -56,26 +56,57 @@ pub fn kick_drift(
         vx[k] = u;
         vy[k] = v;
         omega[k] = w;
-        let xk = (x[k] + dt * u) * ratio;
-        let yk = (y[k] + dt * v) * ratio;
-        x[k] = xk;
-        y[k] = yk;
+        x[k] = (x[k] + dt * u) * ratio;
+        y[k] = (y[k] + dt * v) * ratio;
         angle[k] += dt * w;
-        let ddx = xk - build_scale * bx[k];
-        let ddy = yk - build_scale * by[k];
-        max_disp2 = max_disp2.max(ddx * ddx + ddy * ddy);
     }
-    max_disp2
+    // The largest displacement, in LANES running maxima (particle k in lane
+    // k mod LANES) so that the loop carries no serial dependency; the maximum
+    // of a set does not depend on the order in which it is taken.
+    let mut lane = [0.0f64; LANES];
+    let chunks = x
+        .chunks_exact(LANES)
+        .zip(y.chunks_exact(LANES))
+        .zip(bx.chunks_exact(LANES).zip(by.chunks_exact(LANES)));
+    for ((cx, cy), (cbx, cby)) in chunks {
+        for l in 0..LANES {
+            let ddx = cx[l] - build_scale * cbx[l];
+            let ddy = cy[l] - build_scale * cby[l];
+            lane[l] = larger(lane[l], ddx * ddx + ddy * ddy);
+        }
+    }
+    for k in n - n % LANES..n {
+        let ddx = x[k] - build_scale * bx[k];
+        let ddy = y[k] - build_scale * by[k];
+        lane[0] = larger(lane[0], ddx * ddx + ddy * ddy);
+    }
+    lane.iter().fold(0.0, |m, &d| larger(m, d))
 }
 
-/// Σ v_x², Σ v_x v_y, Σ v_y² and Σ ω² (m = 1), summed in particle order.
+/// Independent running maxima of the displacement criterion.
+const LANES: usize = 4;
+
+/// max(m, d) for a running maximum m that is never NaN: a NaN d is ignored,
+/// as by `f64::max`, but in one instruction on the loop-carried path.
+#[inline(always)]
+fn larger(m: f64, d: f64) -> f64 {
+    if d > m {
+        d
+    } else {
+        m
+    }
+}
+
+/// Σ v_x², Σ v_x v_y, Σ v_y² and Σ ω² (m = 1), each summed over the even and
+/// over the odd particles in particle order, then the two added.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct KineticSums {
     pub translation: [f64; 3],
     pub rotation: f64,
 }
 
-/// Second half kick; returns the kinetic sums of the new velocities.
+/// Second half kick; returns the kinetic sums of the new velocities
+/// ([`kinetic_sums`], so the two agree bit for bit).
 pub fn kick_sum(
     vx: &mut [f64],
     vy: &mut [f64],
@@ -88,34 +119,50 @@ pub fn kick_sum(
     let n = vx.len();
     let (vx, vy, omega) = (&mut vx[..n], &mut vy[..n], &mut omega[..n]);
     let (fx, fy, torque) = (&fx[..n], &fy[..n], &torque[..n]);
-    let mut s = KineticSums::default();
     for k in 0..n {
-        let u = vx[k] + kick.half * fx[k];
-        let v = vy[k] + kick.half * fy[k];
-        let w = omega[k] + kick.half_rot * torque[k];
-        vx[k] = u;
-        vy[k] = v;
-        omega[k] = w;
-        s.translation[0] += u * u;
-        s.translation[1] += u * v;
-        s.translation[2] += v * v;
-        s.rotation += w * w;
+        vx[k] += kick.half * fx[k];
+        vy[k] += kick.half * fy[k];
+        omega[k] += kick.half_rot * torque[k];
     }
-    s
+    kinetic_sums(vx, vy, omega)
 }
 
 /// The kinetic sums of the current velocities (the same sums as [`kick_sum`]).
 pub fn kinetic_sums(vx: &[f64], vy: &[f64], omega: &[f64]) -> KineticSums {
     let n = vx.len();
     let (vx, vy, omega) = (&vx[..n], &vy[..n], &omega[..n]);
-    let mut s = KineticSums::default();
-    for k in 0..n {
-        s.translation[0] += vx[k] * vx[k];
-        s.translation[1] += vx[k] * vy[k];
-        s.translation[2] += vy[k] * vy[k];
-        s.rotation += omega[k] * omega[k];
+    // Two partial sums (even and odd particles), added at the end: half the
+    // loop-carried dependency of one running sum.
+    let mut lane = [KineticSums::default(); 2];
+    let chunks = vx
+        .chunks_exact(2)
+        .zip(vy.chunks_exact(2))
+        .zip(omega.chunks_exact(2));
+    for ((cu, cv), cw) in chunks {
+        for (l, s) in lane.iter_mut().enumerate() {
+            s.translation[0] += cu[l] * cu[l];
+            s.translation[1] += cu[l] * cv[l];
+            s.translation[2] += cv[l] * cv[l];
+            s.rotation += cw[l] * cw[l];
+        }
     }
-    s
+    if n % 2 == 1 {
+        let (u, v, w) = (vx[n - 1], vy[n - 1], omega[n - 1]);
+        let s = &mut lane[0];
+        s.translation[0] += u * u;
+        s.translation[1] += u * v;
+        s.translation[2] += v * v;
+        s.rotation += w * w;
+    }
+    let [a, b] = lane;
+    KineticSums {
+        translation: [
+            a.translation[0] + b.translation[0],
+            a.translation[1] + b.translation[1],
+            a.translation[2] + b.translation[2],
+        ],
+        rotation: a.rotation + b.rotation,
+    }
 }
 
 /// One step's observables (MODEL.md §4) of `n` particles with moment of
