@@ -90,7 +90,6 @@ struct Geometry {
     pair: [u32; BLOCK],
     dx: [f64; BLOCK],
     dy: [f64; BLOCK],
-    r2: [f64; BLOCK],
     r: [f64; BLOCK],
     inv_r: [f64; BLOCK],
     /// Overlap h = 1 − r.
@@ -102,7 +101,8 @@ struct Geometry {
     /// Dense indices of the pairs in range that neither touch nor are bonded
     /// (attraction only).
     apart: [u32; BLOCK],
-    /// Pairs out of range.
+    /// Pairs out of range (listed only when bonds are on: their tangential
+    /// history is reset in the gather pass itself).
     out: [u32; BLOCK],
 }
 
@@ -179,7 +179,6 @@ fn kernel<
         pair: [0; BLOCK],
         dx: [0.0; BLOCK],
         dy: [0.0; BLOCK],
-        r2: [0.0; BLOCK],
         r: [0.0; BLOCK],
         inv_r: [0.0; BLOCK],
         h: [0.0; BLOCK],
@@ -195,13 +194,15 @@ fn kernel<
         let end = base + m;
 
         // (1) Geometry of every pair; those in range are packed densely, the
-        // others listed. Branch-free: a branch on the range would be
-        // data-dependent; writing both and advancing one counter is not.
+        // others lose their tangential history (and are listed when bonds are
+        // on). Branch-free: a branch on the range would be data-dependent;
+        // writing both and advancing one counter is not.
         let mut n_in = 0usize;
         let mut n_out = 0usize;
         {
             let (bi, bj) = (&pi[base..end], &pj[base..end]);
             let (bkx, bky) = (&kx[base..end], &ky[base..end]);
+            let bxi = &mut xi_hist[base..end];
             for k in 0..m {
                 let i = bi[k] as usize;
                 let j = bj[k] as usize;
@@ -213,20 +214,26 @@ fn kernel<
                 g.pair[d] = (base + k) as u32;
                 g.dx[d] = dx;
                 g.dy[d] = dy;
-                g.r2[d] = r2;
                 n_in += in_range as usize;
-                g.out[slot(n_out)] = (base + k) as u32;
-                n_out += !in_range as usize;
+                if FRICTION {
+                    // Out of range: no tangential history (in place, branch-free).
+                    bxi[k] = if in_range { bxi[k] } else { 0.0 };
+                }
+                if BONDS {
+                    g.out[slot(n_out)] = (base + k) as u32;
+                    n_out += !in_range as usize;
+                }
             }
         }
 
         // (2) Distances of the pairs in range, branch-free (vectorises).
         {
-            let gr2 = &g.r2[..n_in];
+            let (gdx, gdy) = (&g.dx[..n_in], &g.dy[..n_in]);
             let (gr, ginv, gh) = (&mut g.r[..n_in], &mut g.inv_r[..n_in], &mut g.h[..n_in]);
             let gfa = &mut g.attraction[..n_in];
             for d in 0..n_in {
-                let r = gr2[d].sqrt();
+                // r² as in (1), recomputed rather than stored there.
+                let r = (gdx[d] * gdx[d] + gdy[d] * gdy[d]).sqrt();
                 gr[d] = r;
                 gh[d] = 1.0 - r;
                 if HAMAKER {
@@ -420,17 +427,12 @@ fn kernel<
         }
 
         // (6) Out of range: no force, no history (a bond cannot survive there,
-        // see `Bond::breaking_stretch`).
-        if FRICTION || BONDS {
+        // see `Bond::breaking_stretch`); ξ was reset in (1).
+        if BONDS {
             for &pp in &g.out[..n_out] {
                 let p = pp as usize;
-                if FRICTION {
-                    xi_hist[p] = 0.0;
-                }
-                if BONDS {
-                    bond_hist[p] = bond_state::FREE;
-                    rot_hist[p] = 0.0;
-                }
+                bond_hist[p] = bond_state::FREE;
+                rot_hist[p] = 0.0;
             }
         }
 
