@@ -179,41 +179,37 @@ impl Store {
         .map_err(sql)?;
         let fin = |v: f64| v.is_finite().then_some(v);
         {
-            let mut st = tx
-                .prepare(
-                    "INSERT INTO ensemble_densification VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-                )
-                .map_err(sql)?;
-            for c in &report.densification {
-                for i in 0..c.x.len() {
-                    st.execute(params![
-                        campaign_id,
-                        c.rate,
-                        c.x[i],
-                        c.mean[i],
-                        fin(c.std[i]),
-                        fin(c.sem[i]),
-                        c.count[i] as i64,
-                        c.coordination.get(i).copied().and_then(fin)
-                    ])
+            // One row per point of each ensemble curve; the densification
+            // curves also carry the mean coordination.
+            for (table, curves) in [
+                ("ensemble_densification", &report.densification),
+                ("ensemble_relaxation", &report.relaxation),
+            ] {
+                let with_coordination = table == "ensemble_densification";
+                let mut st = tx
+                    .prepare(&format!(
+                        "INSERT INTO {table} VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7{})",
+                        if with_coordination { ", ?8" } else { "" }
+                    ))
                     .map_err(sql)?;
-                }
-            }
-            let mut st = tx
-                .prepare("INSERT INTO ensemble_relaxation VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)")
-                .map_err(sql)?;
-            for c in &report.relaxation {
-                for i in 0..c.x.len() {
-                    st.execute(params![
-                        campaign_id,
-                        c.rate,
-                        c.x[i],
-                        c.mean[i],
-                        fin(c.std[i]),
-                        fin(c.sem[i]),
-                        c.count[i] as i64
-                    ])
-                    .map_err(sql)?;
+                for c in curves {
+                    for i in 0..c.x.len() {
+                        let common = params![
+                            campaign_id,
+                            c.rate,
+                            c.x[i],
+                            c.mean[i],
+                            fin(c.std[i]),
+                            fin(c.sem[i]),
+                            c.count[i] as i64
+                        ];
+                        let coordination = c.coordination.get(i).copied().and_then(fin);
+                        let mut values: Vec<&dyn rusqlite::ToSql> = common.to_vec();
+                        if with_coordination {
+                            values.push(&coordination);
+                        }
+                        st.execute(values.as_slice()).map_err(sql)?;
+                    }
                 }
             }
             let mut st = tx

@@ -210,10 +210,9 @@ impl SweepSpec {
                     format!("must be unique, got {:?} twice", rate.name),
                 ));
             }
-            let strain = match (rate.strain_per_step, rate.strain_rate_per_s) {
+            match (rate.strain_per_step, rate.strain_rate_per_s) {
                 (Some(e), None) => {
                     check_strain(e).map_err(|m| invalid(&at("strain_per_step"), m))?;
-                    e
                 }
                 (None, Some(v)) => {
                     if !(v > 0.0 && v.is_finite()) {
@@ -229,7 +228,6 @@ impl SweepSpec {
                             format!("{m} (as strain per step)"),
                         )
                     })?;
-                    e
                 }
                 (Some(_), Some(_)) => {
                     return Err(invalid(
@@ -244,8 +242,7 @@ impl SweepSpec {
                         "must give strain_per_step or strain_rate_per_s, got neither".into(),
                     ))
                 }
-            };
-            let _ = strain;
+            }
             match &rate.seeds {
                 SeedSelection::Count(n) => {
                     if *n == 0 || *n > MAX_SEEDS {
