@@ -138,6 +138,7 @@ fn one_pair(xi: f64, bond: u8, theta: f64) -> PairList {
         tangential: vec![xi],
         bond: vec![bond],
         rotation: vec![theta],
+        far: Default::default(),
     }
 }
 
@@ -450,6 +451,35 @@ fn hamaker_force_closed_form_and_cap() {
     let below = eval(&c, &Scene::at(1.0 + DELTA0_D - 1e-10)).normal();
     let above = eval(&c, &Scene::at(1.0 + DELTA0_D + 1e-10)).normal();
     assert_rel(above, below, 1e-8, "continuity at δ₀");
+}
+
+/// The same pair listed among the far pairs (attraction only, no history)
+/// gets the same force, bit for bit, as when it is listed as a possible
+/// contact, at every gap of the attraction's range and beyond its cutoff;
+/// with every law on.
+#[test]
+fn far_pairs_get_the_attraction_of_near_pairs_bit_for_bit() {
+    let c = coeffs(true, true, true, true, true);
+    for &s in &[0.003, 0.02, 0.041, 0.1, 0.3, 0.49, S_C, 0.55] {
+        let mut scene = Scene::at(1.0 + s);
+        scene.vi = [0.01, -0.02];
+        scene.omega = [0.3, -0.1];
+        let near = eval(&c, &scene);
+        let mut far = PairList::default();
+        far.far.i.push(0);
+        far.far.j.push(1);
+        far.far.image_x.push(0.0);
+        far.far.image_y.push(0.0);
+        let o = eval_with(&c, 0.0, &scene, &mut far);
+        for (a, b) in [(o.fi, near.fi), (o.fj, near.fj)] {
+            for k in 0..2 {
+                assert_eq!(a[k].to_bits(), b[k].to_bits(), "gap {s}: {a:?} vs {b:?}");
+            }
+        }
+        assert_eq!(o.torque, [0.0, 0.0], "no torque from a far pair");
+        assert_eq!(o.stats.virial, near.stats.virial, "virial at gap {s}");
+        assert_eq!(o.stats.contacts, 0);
+    }
 }
 
 #[test]

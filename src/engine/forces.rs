@@ -3,10 +3,18 @@
 //!
 //! The kernel is generic over five `const bool`s, one per law, and
 //! [`compute`] dispatches once per step to the instance for the scene's laws:
-//! a law that is off is compiled out, not skipped by a branch per pair.
+//! a law that is off is compiled out, not skipped by a branch per pair. It is
+//! also generic over the [`Lanes`] that run it: eight pairs at a time, on
+//! AVX-512 where the CPU has it, with the same bits on the portable lanes.
+//!
+//! Every pair is evaluated branch-free, its laws selected by masks (touching,
+//! bonded, sliding, in range); the pair forces of a block of the list are then
+//! summed into the particles in list order by one scalar pass, so that the
+//! sum order, and hence every bit of the result, does not depend on the lanes.
 
 use super::contact::bond::state as bond_state;
 use super::contact::Coefficients;
+use super::lanes::{self, Backend, Lanes, Portable, WIDTH};
 use super::neighbor::PairList;
 
 /// Read-only per-particle inputs of the kernel.
@@ -42,7 +50,10 @@ pub struct PairStats {
 ///
 /// `strain_rate` is the linear rate of the imposed affine compression, −d ln L/dt
 /// in 1/T (0 at fixed cell): it enters the normal approach rate ḣ. History
-/// (ξ, bond state, θ_r) is advanced by `dt`.
+/// (ξ, bond state, θ_r) is advanced by `dt`. Runs on the fastest [`Backend`].
+///
+/// # Panics
+/// If a pair names a particle that does not exist or the pair arrays differ in length.
 pub fn compute(
     c: &Coefficients,
     dt: f64,
@@ -52,11 +63,68 @@ pub fn compute(
     pairs: &mut PairList,
     loads: &mut Loads,
 ) -> PairStats {
+    compute_on(
+        Backend::detect(),
+        c,
+        dt,
+        strain_rate,
+        side,
+        kin,
+        pairs,
+        loads,
+    )
+}
+
+/// [`compute`] on a chosen backend (both give the same bits; tests compare them).
+///
+/// # Panics
+/// As [`compute`], and if `backend` is not supported by this CPU.
+#[allow(clippy::too_many_arguments)]
+pub fn compute_on(
+    backend: Backend,
+    c: &Coefficients,
+    dt: f64,
+    strain_rate: f64,
+    side: f64,
+    kin: &Kinematics,
+    pairs: &mut PairList,
+    loads: &mut Loads,
+) -> PairStats {
+    let n = kin.x.len();
+    assert!(
+        [kin.y.len(), kin.vx.len(), kin.vy.len(), kin.omega.len()]
+            .iter()
+            .all(|&m| m == n)
+            && loads.fx.len() >= n
+            && loads.fy.len() >= n
+            && loads.torque.len() >= n,
+        "kinematics and loads must all have {n} particles"
+    );
+    let np = pairs.len();
+    assert!(
+        [
+            pairs.j.len(),
+            pairs.image_x.len(),
+            pairs.image_y.len(),
+            pairs.tangential.len(),
+            pairs.bond.len(),
+            pairs.rotation.len()
+        ]
+        .iter()
+        .all(|&m| m == np),
+        "pair arrays of unequal length"
+    );
+    if backend == Backend::Avx512 {
+        assert!(
+            Backend::detect() == Backend::Avx512,
+            "AVX-512 backend asked for on a CPU without it"
+        );
+    }
     let l = c.laws;
     macro_rules! dispatch {
         ($($e:literal $v:literal $f:literal $h:literal $b:literal),* $(,)?) => {
             match (l.elastic, l.viscous, l.friction, l.hamaker, l.bonds) {
-                $(($e, $v, $f, $h, $b) => kernel::<$e, $v, $f, $h, $b>(c, dt, strain_rate, side, kin, pairs, loads),)*
+                $(($e, $v, $f, $h, $b) => run::<$e, $v, $f, $h, $b>(backend, c, dt, strain_rate, side, kin, pairs, loads),)*
             }
         };
     }
@@ -80,60 +148,158 @@ pub fn compute(
     )
 }
 
-/// Pairs per block of the kernel: the per-pair geometry of one block lives in
-/// stack arrays (a few kB, in L1), so the kernel allocates nothing.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn run<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool>(
+    backend: Backend,
+    c: &Coefficients,
+    dt: f64,
+    strain_rate: f64,
+    side: f64,
+    kin: &Kinematics,
+    pairs: &mut PairList,
+    loads: &mut Loads,
+) -> PairStats {
+    match backend {
+        // SAFETY: sizes and indices were checked by `compute_on`.
+        Backend::Portable => unsafe {
+            kernel::<Portable, E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads)
+        },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above, and `compute_on` checked that the CPU has AVX-512.
+        Backend::Avx512 => unsafe {
+            kernel_avx512::<E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads)
+        },
+        #[cfg(not(target_arch = "x86_64"))]
+        Backend::Avx512 => unreachable!("no AVX-512 off x86_64"),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel_avx512<
+    const E: bool,
+    const V: bool,
+    const F: bool,
+    const H: bool,
+    const B: bool,
+>(
+    c: &Coefficients,
+    dt: f64,
+    strain_rate: f64,
+    side: f64,
+    kin: &Kinematics,
+    pairs: &mut PairList,
+    loads: &mut Loads,
+) -> PairStats {
+    unsafe { kernel::<lanes::Avx512, E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads) }
+}
+
+/// Pairs per block: the pair forces of a block wait in stack arrays (4 kB,
+/// in L1) until the scalar pass sums them into the particles.
 const BLOCK: usize = 128;
 
-/// Per-pair geometry of the pairs in range of one block, packed densely
-/// (entry `d` belongs to pair `pair[d]`), and the classification of the block.
-struct Geometry {
-    pair: [u32; BLOCK],
+/// Per-pair results of one block, in list order.
+struct BlockOut {
+    /// Force on j (the opposite acts on i).
+    fx: [f64; BLOCK],
+    fy: [f64; BLOCK],
+    /// Torques on i and on j.
+    ti: [f64; BLOCK],
+    tj: [f64; BLOCK],
+}
+
+/// Geometry of the pairs of one block, in list order (first pass of a block).
+struct Geo {
     dx: [f64; BLOCK],
     dy: [f64; BLOCK],
     r: [f64; BLOCK],
     inv_r: [f64; BLOCK],
     /// Overlap h = 1 − r.
     h: [f64; BLOCK],
-    /// Hamaker attraction f_a(r) (0 beyond its cutoff or when the law is off).
-    attraction: [f64; BLOCK],
-    /// Dense indices of the pairs that touch or are bonded (full laws).
-    contact: [u32; BLOCK],
-    /// Dense indices of the pairs in range that neither touch nor are bonded
-    /// (attraction only).
-    apart: [u32; BLOCK],
-    /// Pairs out of range (listed only when bonds are on: their tangential
-    /// history is reset in the gather pass itself).
-    out: [u32; BLOCK],
+    /// √h where touching, else 0.
+    sqrt_h: [f64; BLOCK],
+    /// Hamaker attraction f_a (0 beyond its cutoff or without the law).
+    fa: [f64; BLOCK],
+    /// In range / touching, one bit per pair, a byte per chunk.
+    in_range: [u8; BLOCK / WIDTH],
+    touching: [u8; BLOCK / WIDTH],
 }
 
-/// `n` as an index into a block array: n < BLOCK always holds where this is
-/// used (n counts a subset of the pairs before the current one of a block),
-/// and the mask lets the compiler drop the bounds check.
-#[inline(always)]
-fn slot(n: usize) -> usize {
-    n & (BLOCK - 1)
+/// Raw views of the kernel's inputs and history (validated by `compute_on`).
+struct Ptrs {
+    x: *const f64,
+    y: *const f64,
+    vx: *const f64,
+    vy: *const f64,
+    omega: *const f64,
+    pi: *const u32,
+    pj: *const u32,
+    kx: *const f64,
+    ky: *const f64,
+    xi: *mut f64,
+    bond: *mut u8,
+    rot: *mut f64,
 }
 
-/// The kernel, block by block: (1) gather dx, dy, r² of every pair, packing
-/// those in range and listing those out of range; (2) r, 1/r and the
-/// attraction of the pairs in range, branch-free so that it vectorises; (3)
-/// classify them into "contact" (touching or bonded) and "apart" (attraction
-/// only); (4) all laws for the contact
-/// pairs; (5) attraction only for the apart pairs, whose tangential history is
-/// reset; (6) no force and no history for the pairs out of range.
-///
-/// The arithmetic of every pair is that of MODEL.md §2 in the order of
-/// `contact/mod.rs`; only the order in which pair forces are summed into the
-/// particles differs from a single pass over the list (contact pairs of a
-/// block first, then the apart pairs).
+/// The coefficients of a step, one per lane.
+struct Consts<L: Lanes> {
+    zero: L::F,
+    one: L::F,
+    half: L::F,
+    side: L::F,
+    cutoff2: L::F,
+    strain_rate: L::F,
+    dt: L::F,
+    // Hertz: K_H, c_H, 2.5 c_H; viscous time A and A k_b.
+    k_h: L::F,
+    c_h: L::F,
+    c_h25: L::F,
+    c15: L::F,
+    visc: L::F,
+    // Hamaker.
+    six: L::F,
+    ham_a: L::F,
+    ham_min: L::F,
+    ham_cut: L::F,
+    ham_shift: L::F,
+    // Mindlin: c_m, μ, the slip displacement μ f_e/(c_m a) = 2μK_H/c_m · h (1 + c_H h).
+    c_m: L::F,
+    mu: L::F,
+    slip: L::F,
+    inf: L::F,
+    // Bonds.
+    neck: L::F,
+    neg_kb: L::F,
+    visc_kb: L::F,
+    flex: L::F,
+    pi: L::F,
+    two: L::F,
+    four: L::F,
+    strength: L::F,
+}
+
+/// Running sums of the kernel: virial lanes and the largest overlap per lane.
+struct Acc<L: Lanes> {
+    vxx: L::F,
+    vxy: L::F,
+    vyx: L::F,
+    vyy: L::F,
+    max_h: L::F,
+    contacts: u32,
+    bonds: u32,
+}
+
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn kernel<
-    const ELASTIC: bool,
-    const VISCOUS: bool,
-    const FRICTION: bool,
-    const HAMAKER: bool,
-    const BONDS: bool,
+unsafe fn kernel<
+    L: Lanes,
+    const E: bool,
+    const V: bool,
+    const F: bool,
+    const H: bool,
+    const B: bool,
 >(
     c: &Coefficients,
     dt: f64,
@@ -151,297 +317,625 @@ fn kernel<
     fy.fill(0.0);
     torque.fill(0.0);
 
-    let (x, y) = (&kin.x[..n], &kin.y[..n]);
-    let (vx, vy, omega) = (&kin.vx[..n], &kin.vy[..n], &kin.omega[..n]);
-    let hertz = c.hertz;
-    let visc = c.viscous.time;
-    let mindlin = c.mindlin;
-    let ham = c.hamaker;
-    let bond = c.bond;
-    let cutoff2 = c.cutoff * c.cutoff;
-
-    let mut vxx = 0.0;
-    let mut vxy = 0.0;
-    let mut vyx = 0.0;
-    let mut vyy = 0.0;
-    let mut contacts = 0u32;
-    let mut bonds = 0u32;
-    let mut max_overlap = 0.0f64;
-
     let np = pairs.len();
-    let (pi, pj) = (&pairs.i[..np], &pairs.j[..np]);
-    let (kx, ky) = (&pairs.image_x[..np], &pairs.image_y[..np]);
-    let xi_hist = &mut pairs.tangential[..np];
-    let bond_hist = &mut pairs.bond[..np];
-    let rot_hist = &mut pairs.rotation[..np];
-
-    let mut g = Geometry {
-        pair: [0; BLOCK],
+    // The lanes gather by index without bounds checks: every index is checked
+    // here (a vectorised max, in the backend's instruction set).
+    let largest = largest(&pairs.i)
+        .max(largest(&pairs.j))
+        .max(largest(&pairs.far.i))
+        .max(largest(&pairs.far.j));
+    assert!(
+        np + pairs.far.len() == 0 || (largest as usize) < n,
+        "pair list names particle {largest}, there are {n}"
+    );
+    let p = Ptrs {
+        x: kin.x.as_ptr(),
+        y: kin.y.as_ptr(),
+        vx: kin.vx.as_ptr(),
+        vy: kin.vy.as_ptr(),
+        omega: kin.omega.as_ptr(),
+        pi: pairs.i.as_ptr(),
+        pj: pairs.j.as_ptr(),
+        kx: pairs.image_x.as_ptr(),
+        ky: pairs.image_y.as_ptr(),
+        xi: pairs.tangential.as_mut_ptr(),
+        bond: pairs.bond.as_mut_ptr(),
+        rot: pairs.rotation.as_mut_ptr(),
+    };
+    let s = |v: f64| unsafe { L::splat(v) };
+    let hz = c.hertz;
+    let visc = c.viscous.time;
+    let ml = c.mindlin;
+    let hm = c.hamaker;
+    let bd = c.bond;
+    let k = Consts::<L> {
+        zero: s(0.0),
+        one: s(1.0),
+        half: s(0.5),
+        side: s(side),
+        cutoff2: s(c.cutoff * c.cutoff),
+        strain_rate: s(strain_rate),
+        dt: s(dt),
+        k_h: s(hz.stiffness),
+        c_h: s(hz.c_h),
+        c_h25: s(2.5 * hz.c_h),
+        c15: s(1.5),
+        visc: s(visc),
+        six: s(6.0),
+        ham_a: s(hm.constant),
+        ham_min: s(hm.min_distance),
+        ham_cut: s(hm.cutoff),
+        ham_shift: s(hm.shift),
+        c_m: s(ml.c_m),
+        mu: s(ml.mu),
+        slip: s(2.0 * ml.mu * hz.stiffness / ml.c_m),
+        inf: s(f64::INFINITY),
+        neck: s(bd.neck_radius),
+        neg_kb: s(-bd.tension_stiffness),
+        visc_kb: s(visc * bd.tension_stiffness),
+        flex: s(bd.flexure_coefficient),
+        pi: s(std::f64::consts::PI),
+        two: s(2.0),
+        four: s(4.0),
+        strength: s(bd.strength),
+    };
+    let mut acc = Acc::<L> {
+        vxx: k.zero,
+        vxy: k.zero,
+        vyx: k.zero,
+        vyy: k.zero,
+        max_h: k.zero,
+        contacts: 0,
+        bonds: 0,
+    };
+    let mut out = BlockOut {
+        fx: [0.0; BLOCK],
+        fy: [0.0; BLOCK],
+        ti: [0.0; BLOCK],
+        tj: [0.0; BLOCK],
+    };
+    let mut geo = Geo {
         dx: [0.0; BLOCK],
         dy: [0.0; BLOCK],
         r: [0.0; BLOCK],
         inv_r: [0.0; BLOCK],
         h: [0.0; BLOCK],
-        attraction: [0.0; BLOCK],
-        contact: [0; BLOCK],
-        apart: [0; BLOCK],
-        out: [0; BLOCK],
+        sqrt_h: [0.0; BLOCK],
+        fa: [0.0; BLOCK],
+        in_range: [0; BLOCK / WIDTH],
+        touching: [0; BLOCK / WIDTH],
     };
+    let (pi, pj) = (&pairs.i[..np], &pairs.j[..np]);
 
     let mut base = 0;
     while base < np {
         let m = BLOCK.min(np - base);
-        let end = base + m;
-
-        // (1) Geometry of every pair; those in range are packed densely, the
-        // others lose their tangential history (and are listed when bonds are
-        // on). Branch-free: a branch on the range would be data-dependent;
-        // writing both and advancing one counter is not.
-        let mut n_in = 0usize;
-        let mut n_out = 0usize;
-        {
-            let (bi, bj) = (&pi[base..end], &pj[base..end]);
-            let (bkx, bky) = (&kx[base..end], &ky[base..end]);
-            let bxi = &mut xi_hist[base..end];
-            for k in 0..m {
-                let i = bi[k] as usize;
-                let j = bj[k] as usize;
-                let dx = x[j] - x[i] + bkx[k] * side;
-                let dy = y[j] - y[i] + bky[k] * side;
-                let r2 = dx * dx + dy * dy;
-                let in_range = r2 < cutoff2;
-                let d = slot(n_in);
-                g.pair[d] = (base + k) as u32;
-                g.dx[d] = dx;
-                g.dy[d] = dy;
-                n_in += in_range as usize;
-                if FRICTION {
-                    // Out of range: no tangential history (in place, branch-free).
-                    bxi[k] = if in_range { bxi[k] } else { 0.0 };
-                }
-                if BONDS {
-                    g.out[slot(n_out)] = (base + k) as u32;
-                    n_out += !in_range as usize;
-                }
-            }
+        // Two passes over the block, so that the long chains of one chunk
+        // (gathers, square roots, divisions) overlap with those of the next.
+        let mut o = 0;
+        while o + WIDTH <= m {
+            unsafe { geometry::<L, H, true>(&k, &p, base + o, WIDTH, &mut geo, o) };
+            o += WIDTH;
         }
-
-        // (2) Distances of the pairs in range, branch-free (vectorises).
-        {
-            let (gdx, gdy) = (&g.dx[..n_in], &g.dy[..n_in]);
-            let (gr, ginv, gh) = (&mut g.r[..n_in], &mut g.inv_r[..n_in], &mut g.h[..n_in]);
-            let gfa = &mut g.attraction[..n_in];
-            for d in 0..n_in {
-                // r² as in (1), recomputed rather than stored there.
-                let r = (gdx[d] * gdx[d] + gdy[d] * gdy[d]).sqrt();
-                gr[d] = r;
-                gh[d] = 1.0 - r;
-                if HAMAKER {
-                    let (fa, inv_r) = ham.force_and_inverse(r);
-                    gfa[d] = fa;
-                    ginv[d] = inv_r;
-                } else {
-                    ginv[d] = 1.0 / r;
-                }
-            }
+        if o < m {
+            unsafe { geometry::<L, H, false>(&k, &p, base + o, m - o, &mut geo, o) };
         }
-
-        // (3) Classify the pairs in range, branch-free: contact (touching or
-        // bonded) or apart.
-        let mut n_contact = 0usize;
-        let mut n_apart = 0usize;
-        for d in 0..n_in {
-            let h = g.h[d];
-            let mut contact = h > 0.0;
-            if BONDS {
-                let s = bond_hist[g.pair[d] as usize];
-                contact |= (s == bond_state::BONDED) | ((s == bond_state::FREE) & (h >= 0.0));
-            }
-            g.contact[slot(n_contact)] = d as u32;
-            n_contact += contact as usize;
-            g.apart[slot(n_apart)] = d as u32;
-            n_apart += !contact as usize;
+        let mut o = 0;
+        while o + WIDTH <= m {
+            unsafe {
+                laws::<L, E, V, F, H, B, true>(&k, &p, base + o, WIDTH, &geo, &mut out, o, &mut acc)
+            };
+            o += WIDTH;
         }
-
-        // (4) Pairs that touch or are bonded: every law.
-        for &dd in &g.contact[..n_contact] {
-            let k = dd as usize;
-            let p = g.pair[k] as usize;
-            let i = pi[p] as usize;
-            let j = pj[p] as usize;
-            let (dx, dy) = (g.dx[k], g.dy[k]);
-            let r = g.r[k];
-            let inv_r = g.inv_r[k];
-            let nx = dx * inv_r;
-            let ny = dy * inv_r;
-            let h = g.h[k];
-            let touching = h > 0.0;
-
-            let mut bonded = false;
-            if BONDS {
-                let s = bond_hist[p];
-                if s == bond_state::FREE && h >= 0.0 {
-                    bond_hist[p] = bond_state::BONDED;
-                    rot_hist[p] = 0.0;
-                    bonded = true;
-                } else if s == bond_state::BONDED {
-                    bonded = true;
-                } else if s == bond_state::BROKEN && h < 0.0 {
-                    bond_hist[p] = bond_state::FREE;
-                }
-            }
-
-            let dvx = vx[j] - vx[i];
-            let dvy = vy[j] - vy[i];
-            // Approach rate ḣ = −Δv·n + ε̇ r (the affine part of the compression included).
-            let h_rate = -(dvx * nx + dvy * ny) + strain_rate * r;
-
-            let mut f_normal = 0.0;
-            let mut f_elastic = 0.0;
-            let sqrt_h = if touching { h.sqrt() } else { 0.0 };
-            if touching {
-                contacts += 1;
-                max_overlap = max_overlap.max(h);
-                if ELASTIC {
-                    f_elastic = hertz.force(h, sqrt_h);
-                    f_normal = f_elastic;
-                    if VISCOUS {
-                        f_normal += visc * hertz.stiffness_at(h, sqrt_h) * h_rate;
-                    }
-                }
-            } else if bonded {
-                contacts += 1;
-            }
-            let mut tension = 0.0;
-            if BONDS && bonded && h < 0.0 {
-                tension = -bond.tension_stiffness * h;
-                f_normal -= tension;
-                if VISCOUS {
-                    f_normal += visc * bond.tension_stiffness * h_rate;
-                }
-            }
-            if HAMAKER {
-                f_normal -= g.attraction[k];
-            }
-
-            // Contact radius a = (h d)^½ / 2 and effective neck radius of a bond.
-            let a = 0.5 * sqrt_h;
-            let a_bond = if BONDS { bond.effective_radius(a) } else { 0.0 };
-
-            let mut f_tangential = 0.0;
-            if FRICTION {
-                // ξ̇ = Δv·t − (ω_i + ω_j) d/2, t = (−n_y, n_x).
-                let xi_rate = -dvx * ny + dvy * nx - 0.5 * (omega[i] + omega[j]);
-                let (stiffness, limit) = if bonded {
-                    (mindlin.stiffness(a_bond), f64::INFINITY)
-                } else {
-                    (mindlin.stiffness(a), mindlin.mu * f_elastic)
-                };
-                let t = mindlin.evaluate(
-                    stiffness,
-                    xi_hist[p],
-                    xi_rate,
-                    dt,
-                    if VISCOUS { visc } else { 0.0 },
-                    limit,
-                );
-                xi_hist[p] = t.displacement;
-                f_tangential = t.force;
-            }
-
-            // Force on j: f_n n − f_t t; the opposite on i. Torque d/2 f_t on both.
-            let fxj = f_normal * nx + f_tangential * ny;
-            let fyj = f_normal * ny - f_tangential * nx;
-            fx[j] += fxj;
-            fy[j] += fyj;
-            fx[i] -= fxj;
-            fy[i] -= fyj;
-            if FRICTION {
-                let tq = 0.5 * f_tangential;
-                torque[i] += tq;
-                torque[j] += tq;
-            }
-            vxx += fxj * dx;
-            vxy += fxj * dy;
-            vyx += fyj * dx;
-            vyy += fyj * dy;
-
-            if BONDS && bonded {
-                // Flexure: θ_r = ∫(ω_j − ω_i) dt; M = −k_r θ_r on j, +k_r θ_r on i.
-                let rel_omega = omega[j] - omega[i];
-                let theta = rot_hist[p] + rel_omega * dt;
-                rot_hist[p] = theta;
-                let k_r = bond.flexure_stiffness(a_bond);
-                let mut moment = k_r * theta;
-                if VISCOUS {
-                    moment += visc * k_r * rel_omega;
-                }
-                torque[j] -= moment;
-                torque[i] += moment;
-                let stress = bond.neck_stress(tension, k_r * theta, f_tangential, a_bond);
-                if stress > bond.strength {
-                    rot_hist[p] = 0.0;
-                    bond_hist[p] = if touching {
-                        bond_state::BROKEN
-                    } else {
-                        bond_state::FREE
-                    };
-                } else {
-                    bonds += 1;
-                }
-            }
+        if o < m {
+            unsafe {
+                laws::<L, E, V, F, H, B, false>(
+                    &k,
+                    &p,
+                    base + o,
+                    m - o,
+                    &geo,
+                    &mut out,
+                    o,
+                    &mut acc,
+                )
+            };
         }
-
-        // (5) Pairs in range that neither touch nor are bonded: attraction only
-        // (f_n = −f_a, no viscous or tangential part, no torque); no tangential
-        // history; a broken bond that has separated may bond again.
-        for &dd in &g.apart[..n_apart] {
-            let k = dd as usize;
-            let p = g.pair[k] as usize;
-            if FRICTION {
-                xi_hist[p] = 0.0;
-            }
-            if BONDS {
-                let s = bond_hist[p];
-                if s == bond_state::BROKEN && g.h[k] < 0.0 {
-                    bond_hist[p] = bond_state::FREE;
-                }
-            }
-            if HAMAKER {
-                let i = pi[p] as usize;
-                let j = pj[p] as usize;
-                let (dx, dy) = (g.dx[k], g.dy[k]);
-                let inv_r = g.inv_r[k];
-                let f_normal = -g.attraction[k];
-                let fxj = f_normal * (dx * inv_r);
-                let fyj = f_normal * (dy * inv_r);
-                fx[j] += fxj;
-                fy[j] += fyj;
-                fx[i] -= fxj;
-                fy[i] -= fyj;
-                vxx += fxj * dx;
-                vxy += fxj * dy;
-                vyx += fyj * dx;
-                vyy += fyj * dy;
-            }
+        // The pair forces of the block into the particles, in list order.
+        // SAFETY: i, j < n (checked above).
+        let (bi, bj) = (&pi[base..base + m], &pj[base..base + m]);
+        if F || B {
+            unsafe { add_block::<true>(fx, fy, torque, bi, bj, &out) };
+        } else {
+            unsafe { add_block::<false>(fx, fy, torque, bi, bj, &out) };
         }
-
-        // (6) Out of range: no force, no history (a bond cannot survive there,
-        // see `Bond::breaking_stretch`); ξ was reset in (1).
-        if BONDS {
-            for &pp in &g.out[..n_out] {
-                let p = pp as usize;
-                bond_hist[p] = bond_state::FREE;
-                rot_hist[p] = 0.0;
-            }
-        }
-
-        base = end;
+        base += m;
     }
-    PairStats {
-        virial: [vxx, vxy, vyx, vyy],
-        contacts,
-        bonds,
-        max_overlap,
+    // The far pairs: the attraction only, with their own scatter.
+    if H {
+        let nf = pairs.far.len();
+        let f = &pairs.far;
+        let (fi, fj) = (&f.i[..nf], &f.j[..nf]);
+        let (fkx, fky) = (&f.image_x[..nf], &f.image_y[..nf]);
+        let mut base = 0;
+        while base < nf {
+            let m = BLOCK.min(nf - base);
+            let mut o = 0;
+            while o + WIDTH <= m {
+                unsafe {
+                    attraction::<L, true>(
+                        &k,
+                        &p,
+                        (fi, fj, fkx, fky),
+                        base + o,
+                        WIDTH,
+                        &mut out,
+                        o,
+                        &mut acc,
+                    )
+                };
+                o += WIDTH;
+            }
+            if o < m {
+                unsafe {
+                    attraction::<L, false>(
+                        &k,
+                        &p,
+                        (fi, fj, fkx, fky),
+                        base + o,
+                        m - o,
+                        &mut out,
+                        o,
+                        &mut acc,
+                    )
+                };
+            }
+            // SAFETY: as above.
+            unsafe {
+                add_block::<false>(
+                    fx,
+                    fy,
+                    torque,
+                    &fi[base..base + m],
+                    &fj[base..base + m],
+                    &out,
+                )
+            };
+            base += m;
+        }
+    }
+    let max_overlap = unsafe { L::to_array(acc.max_h) }
+        .iter()
+        .fold(0.0f64, |a, &b| if b > a { b } else { a });
+    unsafe {
+        PairStats {
+            virial: [
+                lanes::sum8(L::to_array(acc.vxx)),
+                lanes::sum8(L::to_array(acc.vxy)),
+                lanes::sum8(L::to_array(acc.vyx)),
+                lanes::sum8(L::to_array(acc.vyy)),
+            ],
+            contacts: acc.contacts,
+            bonds: acc.bonds,
+            max_overlap,
+        }
+    }
+}
+
+/// 1/r and the attraction f_a at centre distance r with one division, as
+/// `Hamaker::force_and_inverse`: with D = 6 r_c³ (r_c² − 1)², r_c = max(r, d + δ₀)
+/// and q = 1/(r D), 1/r = D q and f_a = A_H r q − shift (0 beyond the cutoff).
+#[inline(always)]
+unsafe fn hamaker<L: Lanes>(k: &Consts<L>, r: L::F) -> (L::F, L::F) {
+    unsafe {
+        let rc = L::select(L::gt(r, k.ham_min), r, k.ham_min);
+        let rc2 = L::mul(rc, rc);
+        let g = L::sub(rc2, k.one);
+        let den = L::mul(L::mul(L::mul(L::mul(k.six, rc2), rc), g), g);
+        let q = L::div(k.one, L::mul(r, den));
+        let fa = L::keep(
+            L::lt(r, k.ham_cut),
+            L::sub(L::mul(L::mul(k.ham_a, r), q), k.ham_shift),
+        );
+        (L::mul(den, q), fa)
+    }
+}
+
+/// The attraction of eight far pairs `q0 .. q0 + n` (they cannot touch):
+/// f = −f_a n on j, into `out[o ..]`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+unsafe fn attraction<L: Lanes, const FULL: bool>(
+    k: &Consts<L>,
+    p: &Ptrs,
+    (pi, pj, kx, ky): (&[u32], &[u32], &[f64], &[f64]),
+    q0: usize,
+    n: usize,
+    out: &mut BlockOut,
+    o: usize,
+    acc: &mut Acc<L>,
+) {
+    unsafe {
+        let ld = |ptr: *const f64| {
+            if FULL {
+                L::load(ptr)
+            } else {
+                L::load_n(ptr, n)
+            }
+        };
+        let (ii, jj) = if FULL {
+            (
+                L::load_index(pi.as_ptr().add(q0)),
+                L::load_index(pj.as_ptr().add(q0)),
+            )
+        } else {
+            (
+                L::load_index_n(pi.as_ptr().add(q0), n),
+                L::load_index_n(pj.as_ptr().add(q0), n),
+            )
+        };
+        let valid: u8 = if FULL { 0xff } else { ((1u16 << n) - 1) as u8 };
+        let dx = L::add(
+            L::sub(L::gather(p.x, jj), L::gather(p.x, ii)),
+            L::mul(ld(kx.as_ptr().add(q0)), k.side),
+        );
+        let dy = L::add(
+            L::sub(L::gather(p.y, jj), L::gather(p.y, ii)),
+            L::mul(ld(ky.as_ptr().add(q0)), k.side),
+        );
+        let r2 = L::add(L::mul(dx, dx), L::mul(dy, dy));
+        let in_range = L::lt(r2, k.cutoff2) & valid;
+        let r = L::sqrt(r2);
+        let (inv_r, fa) = hamaker::<L>(k, r);
+        let f_normal = L::sub(k.zero, fa);
+        let fxj = L::keep(in_range, L::mul(f_normal, L::mul(dx, inv_r)));
+        let fyj = L::keep(in_range, L::mul(f_normal, L::mul(dy, inv_r)));
+        acc.vxx = L::add(acc.vxx, L::mul(fxj, dx));
+        acc.vxy = L::add(acc.vxy, L::mul(fxj, dy));
+        acc.vyx = L::add(acc.vyx, L::mul(fyj, dx));
+        acc.vyy = L::add(acc.vyy, L::mul(fyj, dy));
+        L::store(out.fx.as_mut_ptr().add(o), fxj);
+        L::store(out.fy.as_mut_ptr().add(o), fyj);
+    }
+}
+
+/// Add the pair forces of a block (`out`, pairs `i`, `j`) into the particles,
+/// in list order: f on j, −f on i, and the torques when `TORQUE`.
+///
+/// # Safety
+/// Every index of `i` and `j` must be below the length of `fx`, `fy`, `torque`.
+#[inline(always)]
+unsafe fn add_block<const TORQUE: bool>(
+    fx: &mut [f64],
+    fy: &mut [f64],
+    torque: &mut [f64],
+    i: &[u32],
+    j: &[u32],
+    out: &BlockOut,
+) {
+    for q in 0..i.len().min(j.len()).min(BLOCK) {
+        let (a, b) = (i[q] as usize, j[q] as usize);
+        unsafe {
+            *fx.get_unchecked_mut(b) += out.fx[q];
+            *fy.get_unchecked_mut(b) += out.fy[q];
+            *fx.get_unchecked_mut(a) -= out.fx[q];
+            *fy.get_unchecked_mut(a) -= out.fy[q];
+            if TORQUE {
+                *torque.get_unchecked_mut(a) += out.ti[q];
+                *torque.get_unchecked_mut(b) += out.tj[q];
+            }
+        }
+    }
+}
+
+/// The largest of `v` (0 if empty), written so that it vectorises.
+#[inline(always)]
+fn largest(v: &[u32]) -> u32 {
+    let mut m = [0u32; 16];
+    let mut chunks = v.chunks_exact(16);
+    for c in &mut chunks {
+        for l in 0..16 {
+            m[l] = m[l].max(c[l]);
+        }
+    }
+    let tail = chunks.remainder().iter().copied().max().unwrap_or(0);
+    m.iter().copied().max().unwrap_or(0).max(tail)
+}
+
+/// Geometry of the eight pairs `q0 .. q0 + n` of the list (n < 8 only for
+/// the last chunk, `FULL` = false) into `geo[o ..]`.
+#[inline(always)]
+unsafe fn geometry<L: Lanes, const H: bool, const FULL: bool>(
+    k: &Consts<L>,
+    p: &Ptrs,
+    q0: usize,
+    n: usize,
+    geo: &mut Geo,
+    o: usize,
+) {
+    unsafe {
+        let ld = |ptr: *const f64| {
+            if FULL {
+                L::load(ptr)
+            } else {
+                L::load_n(ptr, n)
+            }
+        };
+        let (ii, jj) = if FULL {
+            (L::load_index(p.pi.add(q0)), L::load_index(p.pj.add(q0)))
+        } else {
+            (
+                L::load_index_n(p.pi.add(q0), n),
+                L::load_index_n(p.pj.add(q0), n),
+            )
+        };
+        let valid: u8 = if FULL { 0xff } else { ((1u16 << n) - 1) as u8 };
+
+        // x_j − x_i + k L, r, overlap h = 1 − r.
+        let dx = L::add(
+            L::sub(L::gather(p.x, jj), L::gather(p.x, ii)),
+            L::mul(ld(p.kx.add(q0)), k.side),
+        );
+        let dy = L::add(
+            L::sub(L::gather(p.y, jj), L::gather(p.y, ii)),
+            L::mul(ld(p.ky.add(q0)), k.side),
+        );
+        let r2 = L::add(L::mul(dx, dx), L::mul(dy, dy));
+        let in_range = L::lt(r2, k.cutoff2) & valid;
+        let r = L::sqrt(r2);
+        let h = L::sub(k.one, r);
+        let touching = L::gt(h, k.zero) & in_range;
+        let (inv_r, fa) = if H {
+            hamaker::<L>(k, r)
+        } else {
+            (L::div(k.one, r), k.zero)
+        };
+        // √h where touching (h > 0), 0 elsewhere.
+        let sqrt_h = L::keep(touching, L::sqrt(h));
+        L::store(geo.dx.as_mut_ptr().add(o), dx);
+        L::store(geo.dy.as_mut_ptr().add(o), dy);
+        L::store(geo.r.as_mut_ptr().add(o), r);
+        L::store(geo.inv_r.as_mut_ptr().add(o), inv_r);
+        L::store(geo.h.as_mut_ptr().add(o), h);
+        L::store(geo.sqrt_h.as_mut_ptr().add(o), sqrt_h);
+        L::store(geo.fa.as_mut_ptr().add(o), fa);
+        geo.in_range[o / WIDTH] = in_range;
+        geo.touching[o / WIDTH] = touching;
+    }
+}
+
+/// Every law of MODEL.md §2 for the eight pairs `q0 .. q0 + n` of the list,
+/// branch-free, in the order of `contact/mod.rs`, from their geometry
+/// `geo[o ..]`; the pair forces go to `out[o ..]`, the history back to the list.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn laws<
+    L: Lanes,
+    const E: bool,
+    const V: bool,
+    const F: bool,
+    const H: bool,
+    const B: bool,
+    const FULL: bool,
+>(
+    k: &Consts<L>,
+    p: &Ptrs,
+    q0: usize,
+    n: usize,
+    geo: &Geo,
+    out: &mut BlockOut,
+    o: usize,
+    acc: &mut Acc<L>,
+) {
+    unsafe {
+        let ld = |ptr: *const f64| {
+            if FULL {
+                L::load(ptr)
+            } else {
+                L::load_n(ptr, n)
+            }
+        };
+        let st = |ptr: *mut f64, v: L::F| {
+            if FULL {
+                L::store(ptr, v)
+            } else {
+                L::store_n(ptr, v, n)
+            }
+        };
+        let (ii, jj) = if FULL {
+            (L::load_index(p.pi.add(q0)), L::load_index(p.pj.add(q0)))
+        } else {
+            (
+                L::load_index_n(p.pi.add(q0), n),
+                L::load_index_n(p.pj.add(q0), n),
+            )
+        };
+        let dx = L::load(geo.dx.as_ptr().add(o));
+        let dy = L::load(geo.dy.as_ptr().add(o));
+        let r = L::load(geo.r.as_ptr().add(o));
+        let inv_r = L::load(geo.inv_r.as_ptr().add(o));
+        let h = L::load(geo.h.as_ptr().add(o));
+        let sqrt_h = L::load(geo.sqrt_h.as_ptr().add(o));
+        let attraction = L::load(geo.fa.as_ptr().add(o));
+        let in_range = geo.in_range[o / WIDTH];
+        let touching = geo.touching[o / WIDTH];
+        let nx = L::mul(dx, inv_r);
+        let ny = L::mul(dy, inv_r);
+
+        // Classification: touching, bonded (and newly bonded), in contact.
+        let (bonded, newly, s_broken) = if B {
+            let eq = |v: u8| {
+                if FULL {
+                    L::bytes_eq(p.bond.add(q0), v)
+                } else {
+                    L::bytes_eq_n(p.bond.add(q0), v, n)
+                }
+            };
+            let s_free = eq(bond_state::FREE);
+            let s_bonded = eq(bond_state::BONDED);
+            let s_broken = eq(bond_state::BROKEN);
+            let newly = (s_free & L::ge(h, k.zero)) & in_range;
+            ((newly | (s_bonded & in_range)), newly, s_broken)
+        } else {
+            (0, 0, 0)
+        };
+        let contact = if B { touching | bonded } else { touching };
+        acc.contacts += contact.count_ones();
+        acc.max_h = L::max(L::keep(touching, h), acc.max_h);
+
+        // Relative velocity and spins (only the laws that use them).
+        let (dvx, dvy, om_i, om_j) = if V || F || B {
+            let dvx = L::sub(L::gather(p.vx, jj), L::gather(p.vx, ii));
+            let dvy = L::sub(L::gather(p.vy, jj), L::gather(p.vy, ii));
+            let (om_i, om_j) = if F || B {
+                (L::gather(p.omega, ii), L::gather(p.omega, jj))
+            } else {
+                (k.zero, k.zero)
+            };
+            (dvx, dvy, om_i, om_j)
+        } else {
+            (k.zero, k.zero, k.zero, k.zero)
+        };
+        // Approach rate ḣ = −Δv·n + ε̇ r (the affine part of the compression included).
+        let h_rate = if V {
+            L::add(
+                L::neg(L::add(L::mul(dvx, nx), L::mul(dvy, ny))),
+                L::mul(k.strain_rate, r),
+            )
+        } else {
+            k.zero
+        };
+
+        // Normal force: Hertz (+ viscous partner) when touching, bond tension
+        // (+ partner) when bonded and apart, minus the attraction.
+        let f_elastic = if E {
+            L::keep(
+                touching,
+                L::mul(
+                    L::mul(L::mul(k.k_h, h), sqrt_h),
+                    L::add(k.one, L::mul(k.c_h, h)),
+                ),
+            )
+        } else {
+            k.zero
+        };
+        let mut f_normal = f_elastic;
+        if E && V {
+            let stiffness = L::mul(L::mul(k.k_h, sqrt_h), L::add(k.c15, L::mul(k.c_h25, h)));
+            f_normal = L::add(
+                f_normal,
+                L::keep(touching, L::mul(L::mul(k.visc, stiffness), h_rate)),
+            );
+        }
+        let mut tension = k.zero;
+        if B {
+            let stretched = bonded & L::lt(h, k.zero);
+            tension = L::keep(stretched, L::mul(k.neg_kb, h));
+            f_normal = L::sub(f_normal, tension);
+            if V {
+                f_normal = L::add(f_normal, L::keep(stretched, L::mul(k.visc_kb, h_rate)));
+            }
+        }
+        if H {
+            f_normal = L::sub(f_normal, attraction);
+        }
+
+        // Contact radius a = (h d)^½/2 and effective neck radius a_e = max(a, a_b).
+        let a = L::mul(k.half, sqrt_h);
+        let a_e = if B { L::max(a, k.neck) } else { a };
+
+        // Tangential force, linearised Mindlin with the Coulomb cut (bonds do not slide).
+        let mut f_t = k.zero;
+        if F {
+            let xi_rate = L::sub(
+                L::add(L::mul(L::neg(dvx), ny), L::mul(dvy, nx)),
+                L::mul(k.half, L::add(om_i, om_j)),
+            );
+            let arm = if B { L::select(bonded, a_e, a) } else { a };
+            let stiffness = L::mul(k.c_m, arm);
+            let mut limit = L::mul(k.mu, f_elastic);
+            if B {
+                limit = L::select(bonded, k.inf, limit);
+            }
+            let xi_new = L::add(ld(p.xi.add(q0)), L::mul(xi_rate, k.dt));
+            let elastic = L::mul(stiffness, xi_new);
+            let slide = L::gt(L::abs(elastic), limit);
+            // Cut back to |c_m a ξ| = μ f_e: ξ = μ f_e/(c_m a), in closed form.
+            let cut = if E {
+                L::mul(L::mul(k.slip, h), L::add(k.one, L::mul(k.c_h, h)))
+            } else {
+                k.zero
+            };
+            let stick = if V {
+                L::add(elastic, L::mul(L::mul(stiffness, k.visc), xi_rate))
+            } else {
+                elastic
+            };
+            f_t = L::keep(contact, L::select(slide, L::copysign(limit, xi_new), stick));
+            let xi_out = L::keep(contact, L::select(slide, L::copysign(cut, xi_new), xi_new));
+            st(p.xi.add(q0), xi_out);
+        }
+
+        // Force on j: f_n n − f_t t (t = (−n_y, n_x)); the opposite on i.
+        let (fxj, fyj) = if F {
+            (
+                L::keep(in_range, L::add(L::mul(f_normal, nx), L::mul(f_t, ny))),
+                L::keep(in_range, L::sub(L::mul(f_normal, ny), L::mul(f_t, nx))),
+            )
+        } else {
+            (
+                L::keep(in_range, L::mul(f_normal, nx)),
+                L::keep(in_range, L::mul(f_normal, ny)),
+            )
+        };
+        acc.vxx = L::add(acc.vxx, L::mul(fxj, dx));
+        acc.vxy = L::add(acc.vxy, L::mul(fxj, dy));
+        acc.vyx = L::add(acc.vyx, L::mul(fyj, dx));
+        acc.vyy = L::add(acc.vyy, L::mul(fyj, dy));
+        L::store(out.fx.as_mut_ptr().add(o), fxj);
+        L::store(out.fy.as_mut_ptr().add(o), fyj);
+
+        // Torques d/2 f_t on both; a bond's flexural moment M = k_r θ_r (+ partner),
+        // −M on j and +M on i; the bond breaks when its neck stress exceeds σ_b.
+        let tq = if F { L::mul(k.half, f_t) } else { k.zero };
+        let (ti, tj) = if B {
+            let rel_omega = L::sub(om_j, om_i);
+            let theta_mem = ld(p.rot.add(q0));
+            let theta_old = L::select(newly, k.zero, theta_mem);
+            let theta = L::add(theta_old, L::mul(rel_omega, k.dt));
+            let k_r = L::mul(L::mul(L::mul(k.flex, a_e), a_e), a_e);
+            let m_elastic = L::mul(k_r, theta);
+            let mut moment = m_elastic;
+            if V {
+                moment = L::add(moment, L::mul(L::mul(k.visc, k_r), rel_omega));
+            }
+            let moment = L::keep(bonded, moment);
+            // max(T/(π a²) + 4|M|/(π a³), 2|f_t|/(π a²)) > σ_b, times π a³.
+            let area = L::mul(L::mul(k.pi, a_e), a_e);
+            let normal = L::add(L::mul(tension, a_e), L::mul(k.four, L::abs(m_elastic)));
+            let shear = L::mul(L::mul(k.two, L::abs(f_t)), a_e);
+            let broke =
+                bonded & L::gt(L::max(normal, shear), L::mul(L::mul(k.strength, area), a_e));
+            let survive = bonded & !broke;
+            acc.bonds += survive.count_ones();
+            let theta_out = L::select(survive, theta, L::keep(in_range & !bonded, theta_mem));
+            st(p.rot.add(q0), theta_out);
+            let broken_out = (broke & touching) | ((s_broken & in_range) & L::ge(h, k.zero));
+            L::store_bytes_n(
+                p.bond.add(q0),
+                survive,
+                bond_state::BONDED,
+                broken_out,
+                bond_state::BROKEN,
+                n,
+            );
+            (L::add(tq, moment), L::sub(tq, moment))
+        } else {
+            (tq, tq)
+        };
+        if F || B {
+            L::store(out.ti.as_mut_ptr().add(o), ti);
+            L::store(out.tj.as_mut_ptr().add(o), tj);
+        }
     }
 }

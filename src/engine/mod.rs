@@ -9,6 +9,7 @@ pub mod contact;
 pub mod forces;
 pub mod init;
 mod integrate;
+pub mod lanes;
 pub mod neighbor;
 pub mod observe;
 pub mod params;
@@ -23,7 +24,16 @@ pub use sim::{PhasePlan, RunStatus, Simulation, State, Structure};
 
 /// Version of the engine's results: bump it whenever a change makes the same
 /// parameters give different trajectories, so that stored jobs are not mixed up.
-pub const MODEL_VERSION: u32 = 1;
+///
+/// - 1: the first engine.
+/// - 2: the eight-lane kernel (issue 5). Pair forces are summed into the
+///   particles in list order, contacts and near misses first, then the far
+///   pairs (attraction only); the virial in eight lanes; torques of a pair
+///   summed before they are added; the Coulomb cut-back ξ = μ f_e/(c_m a)
+///   in closed form, 2μK_H/c_m · h(1 + c_H h), and the bond's neck stress
+///   compared with σ_b multiplied through by π a_e³ (no divisions). Same
+///   laws, different rounding in the last bits.
+pub const MODEL_VERSION: u32 = 2;
 
 /// Why a job stopped.
 #[derive(Debug, thiserror::Error)]

@@ -8,7 +8,30 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Verlet pair list with per-pair contact history (structure of arrays).
+/// Pairs of the list that cannot touch or bond before the next rebuild: at
+/// the build they were farther apart than the contact range plus the skin, so
+/// the same criterion that keeps the list valid keeps them out of contact.
+/// They feel the attraction only and carry no history.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct FarPairs {
+    pub i: Vec<u32>,
+    pub j: Vec<u32>,
+    pub image_x: Vec<f64>,
+    pub image_y: Vec<f64>,
+}
+
+impl FarPairs {
+    pub fn len(&self) -> usize {
+        self.i.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.i.is_empty()
+    }
+}
+
+/// Verlet pair list with per-pair contact history (structure of arrays): the
+/// pairs that may touch (all laws) and, apart, the [`FarPairs`].
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PairList {
     pub i: Vec<u32>,
@@ -22,9 +45,12 @@ pub struct PairList {
     pub bond: Vec<u8>,
     /// Relative rotation θ_r since the bond formed (rad).
     pub rotation: Vec<f64>,
+    /// The pairs in the list range that cannot touch before the next rebuild.
+    pub far: FarPairs,
 }
 
 impl PairList {
+    /// Pairs that may touch (the far pairs are counted by `far.len()`).
     pub fn len(&self) -> usize {
         self.i.len()
     }
@@ -34,6 +60,10 @@ impl PairList {
     }
 
     fn clear(&mut self) {
+        self.far.i.clear();
+        self.far.j.clear();
+        self.far.image_x.clear();
+        self.far.image_y.clear();
         self.i.clear();
         self.j.clear();
         self.image_x.clear();
@@ -51,6 +81,13 @@ impl PairList {
         self.tangential.push(0.0);
         self.bond.push(0);
         self.rotation.push(0.0);
+    }
+
+    fn push_far(&mut self, i: u32, j: u32, kx: f64, ky: f64) {
+        self.far.i.push(i);
+        self.far.j.push(j);
+        self.far.image_x.push(kx);
+        self.far.image_y.push(ky);
     }
 
     /// Whether a pair carries history that must not be lost.
@@ -97,7 +134,8 @@ pub fn nearest_image(dx: f64, side: f64) -> (f64, f64) {
 }
 
 impl NeighborSearch {
-    /// Rebuild `pairs` for all pairs closer than `range`, carrying history over.
+    /// Rebuild `pairs` for all pairs closer than `range`, carrying history
+    /// over; those at `near_range` or beyond go to the far pairs.
     ///
     /// Wraps `x`, `y` into [0, side) first. Requires side > 2 range (checked by
     /// the caller at set-up), so that each pair has a single image in range.
@@ -107,8 +145,10 @@ impl NeighborSearch {
         y: &mut [f64],
         side: f64,
         range: f64,
+        near_range: f64,
         pairs: &mut PairList,
     ) {
+        let near2 = near_range * near_range;
         let n = x.len();
         for k in 0..n {
             x[k] = wrap(x[k], side);
@@ -147,8 +187,11 @@ impl NeighborSearch {
                             if bu > a {
                                 let (dx, kx) = nearest_image(x[bu] - x[a], side);
                                 let (dy, ky) = nearest_image(y[bu] - y[a], side);
-                                if dx * dx + dy * dy < range2 {
+                                let r2 = dx * dx + dy * dy;
+                                if r2 < near2 {
                                     self.fresh.push(a as u32, b, kx, ky);
+                                } else if r2 < range2 {
+                                    self.fresh.push_far(a as u32, b, kx, ky);
                                 }
                             }
                             b = self.cell_next[bu];
@@ -162,8 +205,11 @@ impl NeighborSearch {
                 for b in a + 1..n {
                     let (dx, kx) = nearest_image(x[b] - x[a], side);
                     let (dy, ky) = nearest_image(y[b] - y[a], side);
-                    if dx * dx + dy * dy < range2 {
+                    let r2 = dx * dx + dy * dy;
+                    if r2 < near2 {
                         self.fresh.push(a as u32, b as u32, kx, ky);
+                    } else if r2 < range2 {
+                        self.fresh.push_far(a as u32, b as u32, kx, ky);
                     }
                 }
             }

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::contact::Coefficients;
 use super::forces::{self, Kinematics, Loads, PairStats};
 use super::init;
+use super::lanes::Backend;
 use super::neighbor::{nearest_image, NeighborSearch, PairList};
 use super::observe::{BlockAccumulator, Sample, StepObservables};
 use super::params::JobParams;
@@ -17,7 +18,7 @@ use super::EngineError;
 const INERTIA: f64 = 0.1;
 
 /// Magic bytes and format version at the start of a checkpoint.
-const CHECKPOINT_MAGIC: &[u8; 8] = b"SWEEPCK1";
+const CHECKPOINT_MAGIC: &[u8; 8] = b"SWEEPCK2";
 
 /// Positions and velocities of a scene given by hand (reduced units).
 #[derive(Clone, Debug, PartialEq)]
@@ -193,6 +194,8 @@ pub struct Simulation {
     plan: PhasePlan,
     state: State,
     search: NeighborSearch,
+    /// Which lanes run the pair kernel (same bits on every backend).
+    backend: Backend,
 }
 
 impl Simulation {
@@ -282,6 +285,7 @@ impl Simulation {
             plan,
             state,
             search: NeighborSearch::default(),
+            backend: Backend::detect(),
         })
     }
 
@@ -475,6 +479,7 @@ impl Simulation {
             &mut st.y,
             st.side,
             self.list_range,
+            self.coefficients.contact_cutoff + self.params.protocol.skin_d,
             &mut st.pairs,
         );
         st.build_x.clone_from(&st.x);
@@ -486,7 +491,8 @@ impl Simulation {
     /// Forces and torques of the current state; the contact history advances by `history_dt`.
     fn evaluate_forces(&mut self, strain_rate: f64, history_dt: f64) -> PairStats {
         let st = &mut self.state;
-        forces::compute(
+        forces::compute_on(
+            self.backend,
             &self.coefficients,
             history_dt,
             strain_rate,
@@ -603,10 +609,13 @@ impl Simulation {
         let c = &self.coefficients;
         let p = &st.pairs;
         let mut e = 0.0;
-        for k in 0..p.len() {
-            let (i, j) = (p.i[k] as usize, p.j[k] as usize);
-            let dx = st.x[j] - st.x[i] + p.image_x[k] * st.side;
-            let dy = st.y[j] - st.y[i] + p.image_y[k] * st.side;
+        let near = (0..p.len()).map(|k| (p.i[k], p.j[k], p.image_x[k], p.image_y[k]));
+        let f = &p.far;
+        let far = (0..f.len()).map(|k| (f.i[k], f.j[k], f.image_x[k], f.image_y[k]));
+        for (i, j, kx, ky) in near.chain(far) {
+            let (i, j) = (i as usize, j as usize);
+            let dx = st.x[j] - st.x[i] + kx * st.side;
+            let dy = st.y[j] - st.y[i] + ky * st.side;
             let r = (dx * dx + dy * dy).sqrt();
             if r >= c.cutoff {
                 continue;
@@ -631,6 +640,22 @@ impl Simulation {
         [self.state.vx.iter().sum(), self.state.vy.iter().sum()]
     }
 
+    /// The lanes that run the pair kernel ([`Backend::detect`] by default).
+    pub fn backend(&self) -> Backend {
+        self.backend
+    }
+
+    /// Run the pair kernel on `backend` from now on. Every backend gives the
+    /// same bits (tests compare them); this exists for those tests and for
+    /// benchmarks. Panics if the CPU does not support it.
+    pub fn set_backend(&mut self, backend: Backend) {
+        assert!(
+            Backend::available().contains(&backend),
+            "{backend:?} is not supported by this CPU"
+        );
+        self.backend = backend;
+    }
+
     /// Forces on every particle recomputed from the current state with the
     /// Verlet list (`all_pairs = false`) or with a brute-force list of all
     /// pairs in range carrying the same history (`all_pairs = true`); the state
@@ -644,7 +669,14 @@ impl Simulation {
             // All pairs within the list range, history from the Verlet list.
             let mut all = NeighborSearch::default();
             // A range of half the cell catches every pair that can interact.
-            all.rebuild(&mut x, &mut y, st.side, 0.5 * st.side, &mut list);
+            all.rebuild(
+                &mut x,
+                &mut y,
+                st.side,
+                0.5 * st.side,
+                f64::INFINITY,
+                &mut list,
+            );
             let mut lookup = std::collections::HashMap::new();
             for k in 0..st.pairs.len() {
                 lookup.insert((st.pairs.i[k], st.pairs.j[k]), k);
@@ -667,7 +699,8 @@ impl Simulation {
             st.pairs.clone()
         };
         let (mut fx, mut fy, mut tq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        forces::compute(
+        forces::compute_on(
+            self.backend,
             &self.coefficients,
             self.dt,
             0.0,

@@ -71,6 +71,9 @@ pub struct Coefficients {
     pub bond: Bond,
     /// Centre distance beyond which no law acts (units of d).
     pub cutoff: f64,
+    /// Centre distance beyond which a pair neither touches nor holds a bond:
+    /// 1, or 1 + the breaking stretch of a bond when bonds are on.
+    pub contact_cutoff: f64,
 }
 
 impl Coefficients {
@@ -104,12 +107,14 @@ impl Coefficients {
             l.bonds.neck_radius_d,
             l.bonds.strength_gpa * 1e9 / units.stress_pa,
         );
-        let mut cutoff: f64 = 1.0;
+        let contact_cutoff = if laws.bonds {
+            1.0 + bond.breaking_stretch()
+        } else {
+            1.0
+        };
+        let mut cutoff = contact_cutoff;
         if laws.hamaker {
             cutoff = cutoff.max(hamaker.cutoff);
-        }
-        if laws.bonds {
-            cutoff = cutoff.max(1.0 + bond.breaking_stretch());
         }
         Coefficients {
             laws,
@@ -119,6 +124,7 @@ impl Coefficients {
             hamaker,
             bond,
             cutoff,
+            contact_cutoff,
         }
     }
 
