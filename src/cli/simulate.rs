@@ -37,6 +37,9 @@ pub struct SimulateArgs {
     /// Target density of the compression.
     #[arg(long, allow_hyphen_values = true)]
     pub target_density: Option<f64>,
+    /// Verlet-list skin in units of d (a speed knob; 0.1 by default).
+    #[arg(long, allow_hyphen_values = true)]
+    pub skin_d: Option<f64>,
     /// Large-strain correction c_H of the Hertz law (0: plain Hertz).
     #[arg(long, allow_hyphen_values = true)]
     pub c_h: Option<f64>,
@@ -86,6 +89,9 @@ impl SimulateArgs {
         }
         if let Some(v) = self.target_density {
             p.target_density = v;
+        }
+        if let Some(v) = self.skin_d {
+            p.skin_d = v;
         }
         let laws = &mut job.model.laws;
         if let Some(v) = self.c_h {

@@ -196,9 +196,9 @@ unsafe fn kernel_avx512<
     unsafe { kernel::<lanes::Avx512, E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads) }
 }
 
-/// Pairs per block: the pair forces of a block wait in stack arrays (4 kB,
+/// Pairs per block: the pair forces of a block wait in stack arrays (2 kB,
 /// in L1) until the scalar pass sums them into the particles.
-const BLOCK: usize = 128;
+const BLOCK: usize = 64;
 
 /// Per-pair results of one block, in list order.
 struct BlockOut {

@@ -7,6 +7,7 @@
 //! that the update loops carry no serial dependency and vectorise.
 
 use super::forces::PairStats;
+use super::lanes::{sum8, Backend};
 use super::observe::StepObservables;
 use super::schedule;
 
@@ -33,8 +34,46 @@ pub struct Kick {
 
 /// First half kick, drift by `dt` and affine rescale by `ratio`; returns the
 /// largest squared displacement from the build positions scaled by
-/// `build_scale` (the neighbour-list criterion).
+/// `build_scale` (the neighbour-list criterion). On AVX-512 when `backend`
+/// says so: the same operations per particle and the same reductions, so the
+/// same bits.
+#[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
+    backend: Backend,
+    p: Particles,
+    kick: Kick,
+    dt: f64,
+    ratio: f64,
+    build_x: &[f64],
+    build_y: &[f64],
+    build_scale: f64,
+) -> f64 {
+    match backend {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the backend is only ever Avx512 on a CPU that has it.
+        Backend::Avx512 => unsafe {
+            kick_drift_avx512(p, kick, dt, ratio, build_x, build_y, build_scale)
+        },
+        _ => kick_drift_body(p, kick, dt, ratio, build_x, build_y, build_scale),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+unsafe fn kick_drift_avx512(
+    p: Particles,
+    kick: Kick,
+    dt: f64,
+    ratio: f64,
+    build_x: &[f64],
+    build_y: &[f64],
+    build_scale: f64,
+) -> f64 {
+    kick_drift_body(p, kick, dt, ratio, build_x, build_y, build_scale)
+}
+
+#[inline(always)]
+fn kick_drift_body(
     p: Particles,
     kick: Kick,
     dt: f64,
@@ -97,8 +136,8 @@ fn larger(m: f64, d: f64) -> f64 {
     }
 }
 
-/// Σ v_x², Σ v_x v_y, Σ v_y² and Σ ω² (m = 1), each summed over the even and
-/// over the odd particles in particle order, then the two added.
+/// Σ v_x², Σ v_x v_y, Σ v_y² and Σ ω² (m = 1), each summed in eight partial
+/// sums (particle k in sum k mod 8), then the eight added in a fixed order.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct KineticSums {
     pub translation: [f64; 3],
@@ -106,8 +145,43 @@ pub struct KineticSums {
 }
 
 /// Second half kick; returns the kinetic sums of the new velocities
-/// ([`kinetic_sums`], so the two agree bit for bit).
+/// ([`kinetic_sums`], so the two agree bit for bit). On AVX-512 when
+/// `backend` says so, with the same bits.
+#[allow(clippy::too_many_arguments)]
 pub fn kick_sum(
+    backend: Backend,
+    vx: &mut [f64],
+    vy: &mut [f64],
+    omega: &mut [f64],
+    fx: &[f64],
+    fy: &[f64],
+    torque: &[f64],
+    kick: Kick,
+) -> KineticSums {
+    match backend {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the backend is only ever Avx512 on a CPU that has it.
+        Backend::Avx512 => unsafe { kick_sum_avx512(vx, vy, omega, fx, fy, torque, kick) },
+        _ => kick_sum_body(vx, vy, omega, fx, fy, torque, kick),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+unsafe fn kick_sum_avx512(
+    vx: &mut [f64],
+    vy: &mut [f64],
+    omega: &mut [f64],
+    fx: &[f64],
+    fy: &[f64],
+    torque: &[f64],
+    kick: Kick,
+) -> KineticSums {
+    kick_sum_body(vx, vy, omega, fx, fy, torque, kick)
+}
+
+#[inline(always)]
+fn kick_sum_body(
     vx: &mut [f64],
     vy: &mut [f64],
     omega: &mut [f64],
@@ -124,44 +198,47 @@ pub fn kick_sum(
         vy[k] += kick.half * fy[k];
         omega[k] += kick.half_rot * torque[k];
     }
-    kinetic_sums(vx, vy, omega)
+    kinetic_body(vx, vy, omega)
 }
 
 /// The kinetic sums of the current velocities (the same sums as [`kick_sum`]).
 pub fn kinetic_sums(vx: &[f64], vy: &[f64], omega: &[f64]) -> KineticSums {
+    kinetic_body(vx, vy, omega)
+}
+
+#[inline(always)]
+fn kinetic_body(vx: &[f64], vy: &[f64], omega: &[f64]) -> KineticSums {
     let n = vx.len();
     let (vx, vy, omega) = (&vx[..n], &vy[..n], &omega[..n]);
-    // Two partial sums (even and odd particles), added at the end: half the
-    // loop-carried dependency of one running sum.
-    let mut lane = [KineticSums::default(); 2];
+    // Eight partial sums (particle k in sum k mod 8, the last n mod 8
+    // particles in sum 0), added in a fixed tree at the end: an eighth of the
+    // loop-carried dependency of one running sum, and eight lanes to vectorise.
+    let mut u2 = [0.0f64; 8];
+    let mut uv = [0.0f64; 8];
+    let mut v2 = [0.0f64; 8];
+    let mut w2 = [0.0f64; 8];
     let chunks = vx
-        .chunks_exact(2)
-        .zip(vy.chunks_exact(2))
-        .zip(omega.chunks_exact(2));
+        .chunks_exact(8)
+        .zip(vy.chunks_exact(8))
+        .zip(omega.chunks_exact(8));
     for ((cu, cv), cw) in chunks {
-        for (l, s) in lane.iter_mut().enumerate() {
-            s.translation[0] += cu[l] * cu[l];
-            s.translation[1] += cu[l] * cv[l];
-            s.translation[2] += cv[l] * cv[l];
-            s.rotation += cw[l] * cw[l];
+        for l in 0..8 {
+            u2[l] += cu[l] * cu[l];
+            uv[l] += cu[l] * cv[l];
+            v2[l] += cv[l] * cv[l];
+            w2[l] += cw[l] * cw[l];
         }
     }
-    if n % 2 == 1 {
-        let (u, v, w) = (vx[n - 1], vy[n - 1], omega[n - 1]);
-        let s = &mut lane[0];
-        s.translation[0] += u * u;
-        s.translation[1] += u * v;
-        s.translation[2] += v * v;
-        s.rotation += w * w;
+    for k in n - n % 8..n {
+        let (u, v, w) = (vx[k], vy[k], omega[k]);
+        u2[0] += u * u;
+        uv[0] += u * v;
+        v2[0] += v * v;
+        w2[0] += w * w;
     }
-    let [a, b] = lane;
     KineticSums {
-        translation: [
-            a.translation[0] + b.translation[0],
-            a.translation[1] + b.translation[1],
-            a.translation[2] + b.translation[2],
-        ],
-        rotation: a.rotation + b.rotation,
+        translation: [sum8(u2), sum8(uv), sum8(v2)],
+        rotation: sum8(w2),
     }
 }
 

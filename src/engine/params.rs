@@ -228,6 +228,9 @@ pub struct Protocol {
     pub dt_factor: f64,
     /// Verlet-list skin, in units of d (a speed knob: it changes results only
     /// in the last bits, through the order in which the kernel sums forces).
+    /// At ρ = 0.95, 1000 particles, steps with rebuilds cost 35.8, 31.4, 30.8
+    /// and 31.4 ns per particle-step for 0.2, 0.1, 0.05 and 0.03 d; 0.1 d keeps
+    /// rebuilds rare also while the cell shrinks.
     pub skin_d: f64,
     pub sampling: Sampling,
     pub limits: Limits,
@@ -241,7 +244,7 @@ impl Default for Protocol {
             pre_relax_ns: 10.0,
             post_relax_ns: 30.0,
             dt_factor: 0.04,
-            skin_d: 0.2,
+            skin_d: 0.1,
             sampling: Sampling::default(),
             limits: Limits::default(),
         }

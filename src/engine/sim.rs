@@ -386,6 +386,7 @@ impl Simulation {
         let build_scale = new_side / st.build_side;
         let n = st.x.len();
         let max_disp2 = super::integrate::kick_drift(
+            self.backend,
             super::integrate::Particles {
                 x: &mut st.x,
                 y: &mut st.y,
@@ -415,6 +416,7 @@ impl Simulation {
         let st = &mut self.state;
         // Second half kick; the kinetic sums of `observe` are gathered on the way.
         let kinetic = super::integrate::kick_sum(
+            self.backend,
             &mut st.vx,
             &mut st.vy,
             &mut st.omega,
