@@ -2,15 +2,20 @@
 //!
 //! - `step/{full,elastic+friction}/{0.5,0.9}`: the two reference scenes at
 //!   the initial density and at high density;
-//! - `laws/…` at density 0.9: elastic alone, elastic plus each other law in
+//! - `laws/…`: the pair kernel alone (one force evaluation, no motion) on one
+//!   packing at density 0.9 for elastic alone, elastic plus each other law in
 //!   turn, and the full model, so that each law's cost is a difference;
-//! - `off/…`: a law switched on with a zero coefficient (it computes, with
-//!   no effect) against the same law switched off (compiled out).
+//! - `off/…`: the kernel with a law switched on with a zero coefficient (it
+//!   computes, with no effect) against the same law switched off (compiled out);
+//! - `kernel/…`: the full model's kernel on the portable lanes and on AVX-512.
 //!
 //! Throughput is reported in particle-steps: ns per particle-step =
 //! 1000 / (Melem/s), or the time per iteration divided by 1000.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use sweep::engine::contact::Coefficients;
+use sweep::engine::forces::{compute_on, Kinematics, Loads};
+use sweep::engine::lanes::Backend;
 use sweep::engine::params::Laws;
 use sweep::engine::{JobParams, Phase, Simulation, Structure};
 
@@ -117,8 +122,44 @@ fn steps(c: &mut Criterion) {
     group.finish();
 }
 
+/// Time one evaluation of all pair forces of `sim`'s state (positions and
+/// velocities frozen; the history advances as in a step).
+fn bench_kernel(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    sim: &Simulation,
+    job: &JobParams,
+    backend: Backend,
+) {
+    let st = sim.state();
+    let c = Coefficients::new(&job.model);
+    let n = st.x.len();
+    let mut pairs = st.pairs.clone();
+    let (mut fx, mut fy, mut tq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let kin = Kinematics {
+        x: &st.x,
+        y: &st.y,
+        vx: &st.vx,
+        vy: &st.vy,
+        omega: &st.omega,
+    };
+    group.bench_function(name, |b| {
+        b.iter(|| {
+            let mut loads = Loads {
+                fx: &mut fx,
+                fy: &mut fy,
+                torque: &mut tq,
+            };
+            compute_on(
+                backend, &c, 0.04, 0.0, st.side, &kin, &mut pairs, &mut loads,
+            )
+        })
+    });
+}
+
 fn per_law(c: &mut Criterion) {
-    // One packing at density 0.9, compressed with the full model.
+    // One packing at density 0.9, compressed with the full model; each law set
+    // gets its own pair lists (its own cutoff) over the same positions.
     let base = scene(&with_laws([true; 5]), 0.9);
     let mut group = configure(c, "laws");
     let scenes: [(&str, [bool; 5]); 6] = [
@@ -130,7 +171,9 @@ fn per_law(c: &mut Criterion) {
         ("full", [true; 5]),
     ];
     for (name, on) in scenes {
-        bench_scene(&mut group, name, 0.9, rescene(&base, &with_laws(on)));
+        let job = with_laws(on);
+        let sim = rescene(&base, &job);
+        bench_kernel(&mut group, name, &sim, &job, Backend::detect());
     }
     group.finish();
 }
@@ -138,20 +181,27 @@ fn per_law(c: &mut Criterion) {
 fn off_costs_nothing(c: &mut Criterion) {
     let packing = scene(&with_laws([true; 5]), 0.9);
     let mut group = configure(c, "off");
-    // The same elastic+friction scene; viscous switched off (compiled out)
+    // The same elastic+friction kernel; viscous switched off (compiled out)
     // against viscous on with η = 0 (evaluated, adds exactly zero).
     let base = with_laws([true, false, true, false, false]);
     let mut zero_viscous = with_laws([true, true, true, false, false]);
     zero_viscous.model.material.shear_viscosity_pa_s = 0.0;
-    bench_scene(&mut group, "viscous-off", 0.9, rescene(&packing, &base));
-    bench_scene(
-        &mut group,
-        "viscous-on-eta0",
-        0.9,
-        rescene(&packing, &zero_viscous),
-    );
+    for (name, job) in [("viscous-off", &base), ("viscous-on-eta0", &zero_viscous)] {
+        let sim = rescene(&packing, job);
+        bench_kernel(&mut group, name, &sim, job, Backend::detect());
+    }
     group.finish();
 }
 
-criterion_group!(benches, steps, per_law, off_costs_nothing);
+fn backends(c: &mut Criterion) {
+    let job = with_laws([true; 5]);
+    let sim = scene(&job, 0.9);
+    let mut group = configure(c, "kernel");
+    for b in Backend::available() {
+        bench_kernel(&mut group, &format!("{b:?}"), &sim, &job, b);
+    }
+    group.finish();
+}
+
+criterion_group!(benches, steps, per_law, off_costs_nothing, backends);
 criterion_main!(benches);

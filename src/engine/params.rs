@@ -228,9 +228,12 @@ pub struct Protocol {
     pub dt_factor: f64,
     /// Verlet-list skin, in units of d (a speed knob: it changes results only
     /// in the last bits, through the order in which the kernel sums forces).
-    /// At ρ = 0.95, 1000 particles, steps with rebuilds cost 35.8, 31.4, 30.8
-    /// and 31.4 ns per particle-step for 0.2, 0.1, 0.05 and 0.03 d; 0.1 d keeps
-    /// rebuilds rare also while the cell shrinks.
+    /// The list is rebuilt only when it must be (an exact criterion), so a small
+    /// skin costs rebuilds and saves pairs that do not touch: a whole v1 job of
+    /// 1000 particles, full model, costs the same for 0.1, 0.05 and 0.02 d
+    /// (26.9, 27.6, 28.1 ns per particle-step, within this machine's noise), the
+    /// elastic+friction scene of `scripts/bench-vs-lammps.sh` about 13, 12.5
+    /// and 9.3.
     pub skin_d: f64,
     pub sampling: Sampling,
     pub limits: Limits,
@@ -244,7 +247,7 @@ impl Default for Protocol {
             pre_relax_ns: 10.0,
             post_relax_ns: 30.0,
             dt_factor: 0.04,
-            skin_d: 0.1,
+            skin_d: 0.02,
             sampling: Sampling::default(),
             limits: Limits::default(),
         }
