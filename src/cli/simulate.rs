@@ -37,7 +37,7 @@ pub struct SimulateArgs {
     /// Target density of the compression.
     #[arg(long, allow_hyphen_values = true)]
     pub target_density: Option<f64>,
-    /// Verlet-list skin in units of d (a speed knob; 0.02 by default).
+    /// Verlet-list skin in units of d (a speed knob; 0.05 by default).
     #[arg(long, allow_hyphen_values = true)]
     pub skin_d: Option<f64>,
     /// Large-strain correction c_H of the Hertz law (0: plain Hertz).

@@ -229,11 +229,11 @@ pub struct Protocol {
     /// Verlet-list skin, in units of d (a speed knob: it changes results only
     /// in the last bits, through the order in which the kernel sums forces).
     /// The list is rebuilt only when it must be (an exact criterion), so a small
-    /// skin costs rebuilds and saves pairs that do not touch: a whole v1 job of
-    /// 1000 particles, full model, costs the same for 0.1, 0.05 and 0.02 d
-    /// (26.9, 27.6, 28.1 ns per particle-step, within this machine's noise), the
-    /// elastic+friction scene of `scripts/bench-vs-lammps.sh` about 13, 12.5
-    /// and 9.3.
+    /// skin costs rebuilds and saves pairs that do not touch. A whole v1 job of
+    /// 1000 particles, full model, costs about the same for 0.1, 0.05 and 0.02 d
+    /// (26.9, 27.6, 28.1–31.4 ns per particle-step, within this machine's
+    /// noise); hot scenes held at fixed cell (the `step` benchmarks) are slower
+    /// at 0.02 (36.3 against 29.0 for the full model at ρ = 0.9): 0.05 d.
     pub skin_d: f64,
     pub sampling: Sampling,
     pub limits: Limits,
@@ -247,7 +247,7 @@ impl Default for Protocol {
             pre_relax_ns: 10.0,
             post_relax_ns: 30.0,
             dt_factor: 0.04,
-            skin_d: 0.02,
+            skin_d: 0.05,
             sampling: Sampling::default(),
             limits: Limits::default(),
         }
