@@ -522,8 +522,8 @@ unsafe fn kernel<
     }
 }
 
-/// 1/r and the attraction f_a at centre distance r with one division, as
-/// `Hamaker::force_and_inverse`: with D = 6 r_c³ (r_c² − 1)², r_c = max(r, d + δ₀)
+/// 1/r and the attraction f_a at centre distance r (`Hamaker::force`, rounded
+/// differently in the last bits) with one division: with D = 6 r_c³ (r_c² − 1)², r_c = max(r, d + δ₀)
 /// and q = 1/(r D), 1/r = D q and f_a = A_H r q − shift (0 beyond the cutoff).
 #[inline(always)]
 unsafe fn hamaker<L: Lanes>(k: &Consts<L>, r: L::F) -> (L::F, L::F) {
@@ -538,6 +538,69 @@ unsafe fn hamaker<L: Lanes>(k: &Consts<L>, r: L::F) -> (L::F, L::F) {
             L::sub(L::mul(L::mul(k.ham_a, r), q), k.ham_shift),
         );
         (L::mul(den, q), fa)
+    }
+}
+
+/// The pair indices of lanes `q0 .. q0 + n` (zero beyond `n` when not `FULL`).
+#[inline(always)]
+unsafe fn indices<L: Lanes, const FULL: bool>(
+    pi: *const u32,
+    pj: *const u32,
+    q0: usize,
+    n: usize,
+) -> (L::I, L::I) {
+    unsafe {
+        if FULL {
+            (L::load_index(pi.add(q0)), L::load_index(pj.add(q0)))
+        } else {
+            (
+                L::load_index_n(pi.add(q0), n),
+                L::load_index_n(pj.add(q0), n),
+            )
+        }
+    }
+}
+
+/// The mask of the lanes that hold pairs (all eight when `FULL`).
+#[inline(always)]
+fn valid<const FULL: bool>(n: usize) -> u8 {
+    if FULL {
+        0xff
+    } else {
+        ((1u16 << n) - 1) as u8
+    }
+}
+
+/// x_j − x_i + k L and y likewise for the pairs `ii`, `jj` with image counts
+/// at `kx`, `ky` (lanes `q0 ..`), and r².
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn separation<L: Lanes, const FULL: bool>(
+    k: &Consts<L>,
+    p: &Ptrs,
+    (ii, jj): (L::I, L::I),
+    kx: *const f64,
+    ky: *const f64,
+    q0: usize,
+    n: usize,
+) -> (L::F, L::F, L::F) {
+    unsafe {
+        let ld = |ptr: *const f64| {
+            if FULL {
+                L::load(ptr)
+            } else {
+                L::load_n(ptr, n)
+            }
+        };
+        let dx = L::add(
+            L::sub(L::gather(p.x, jj), L::gather(p.x, ii)),
+            L::mul(ld(kx.add(q0)), k.side),
+        );
+        let dy = L::add(
+            L::sub(L::gather(p.y, jj), L::gather(p.y, ii)),
+            L::mul(ld(ky.add(q0)), k.side),
+        );
+        (dx, dy, L::add(L::mul(dx, dx), L::mul(dy, dy)))
     }
 }
 
@@ -556,35 +619,9 @@ unsafe fn attraction<L: Lanes, const FULL: bool>(
     acc: &mut Acc<L>,
 ) {
     unsafe {
-        let ld = |ptr: *const f64| {
-            if FULL {
-                L::load(ptr)
-            } else {
-                L::load_n(ptr, n)
-            }
-        };
-        let (ii, jj) = if FULL {
-            (
-                L::load_index(pi.as_ptr().add(q0)),
-                L::load_index(pj.as_ptr().add(q0)),
-            )
-        } else {
-            (
-                L::load_index_n(pi.as_ptr().add(q0), n),
-                L::load_index_n(pj.as_ptr().add(q0), n),
-            )
-        };
-        let valid: u8 = if FULL { 0xff } else { ((1u16 << n) - 1) as u8 };
-        let dx = L::add(
-            L::sub(L::gather(p.x, jj), L::gather(p.x, ii)),
-            L::mul(ld(kx.as_ptr().add(q0)), k.side),
-        );
-        let dy = L::add(
-            L::sub(L::gather(p.y, jj), L::gather(p.y, ii)),
-            L::mul(ld(ky.as_ptr().add(q0)), k.side),
-        );
-        let r2 = L::add(L::mul(dx, dx), L::mul(dy, dy));
-        let in_range = L::lt(r2, k.cutoff2) & valid;
+        let ii_jj = indices::<L, FULL>(pi.as_ptr(), pj.as_ptr(), q0, n);
+        let (dx, dy, r2) = separation::<L, FULL>(k, p, ii_jj, kx.as_ptr(), ky.as_ptr(), q0, n);
+        let in_range = L::lt(r2, k.cutoff2) & valid::<FULL>(n);
         let r = L::sqrt(r2);
         let (inv_r, fa) = hamaker::<L>(k, r);
         let f_normal = L::sub(k.zero, fa);
@@ -654,34 +691,10 @@ unsafe fn geometry<L: Lanes, const H: bool, const FULL: bool>(
     o: usize,
 ) {
     unsafe {
-        let ld = |ptr: *const f64| {
-            if FULL {
-                L::load(ptr)
-            } else {
-                L::load_n(ptr, n)
-            }
-        };
-        let (ii, jj) = if FULL {
-            (L::load_index(p.pi.add(q0)), L::load_index(p.pj.add(q0)))
-        } else {
-            (
-                L::load_index_n(p.pi.add(q0), n),
-                L::load_index_n(p.pj.add(q0), n),
-            )
-        };
-        let valid: u8 = if FULL { 0xff } else { ((1u16 << n) - 1) as u8 };
-
         // x_j − x_i + k L, r, overlap h = 1 − r.
-        let dx = L::add(
-            L::sub(L::gather(p.x, jj), L::gather(p.x, ii)),
-            L::mul(ld(p.kx.add(q0)), k.side),
-        );
-        let dy = L::add(
-            L::sub(L::gather(p.y, jj), L::gather(p.y, ii)),
-            L::mul(ld(p.ky.add(q0)), k.side),
-        );
-        let r2 = L::add(L::mul(dx, dx), L::mul(dy, dy));
-        let in_range = L::lt(r2, k.cutoff2) & valid;
+        let ii_jj = indices::<L, FULL>(p.pi, p.pj, q0, n);
+        let (dx, dy, r2) = separation::<L, FULL>(k, p, ii_jj, p.kx, p.ky, q0, n);
+        let in_range = L::lt(r2, k.cutoff2) & valid::<FULL>(n);
         let r = L::sqrt(r2);
         let h = L::sub(k.one, r);
         let touching = L::gt(h, k.zero) & in_range;
@@ -742,14 +755,7 @@ unsafe fn laws<
                 L::store_n(ptr, v, n)
             }
         };
-        let (ii, jj) = if FULL {
-            (L::load_index(p.pi.add(q0)), L::load_index(p.pj.add(q0)))
-        } else {
-            (
-                L::load_index_n(p.pi.add(q0), n),
-                L::load_index_n(p.pj.add(q0), n),
-            )
-        };
+        let (ii, jj) = indices::<L, FULL>(p.pi, p.pj, q0, n);
         let dx = L::load(geo.dx.as_ptr().add(o));
         let dy = L::load(geo.dy.as_ptr().add(o));
         let r = L::load(geo.r.as_ptr().add(o));

@@ -48,31 +48,6 @@ impl Hamaker {
         sphere_force(self.constant, r.max(self.min_distance)) - self.shift
     }
 
-    /// The attraction and 1/r at centre distance `r` with a single division.
-    ///
-    /// With D = 6 r_c³ (r_c² − 1)², r_c = max(r, d + δ₀) (the denominator of
-    /// [`sphere_force`]) and q = 1/(r D): 1/r = D q and f_a = A_H r q − shift,
-    /// zero at and beyond the cutoff. The same formula as [`Hamaker::force`],
-    /// rounded differently in the last bits.
-    #[inline(always)]
-    pub fn force_and_inverse(&self, r: f64) -> (f64, f64) {
-        let rc = if r > self.min_distance {
-            r
-        } else {
-            self.min_distance
-        };
-        let r2 = rc * rc;
-        let g = r2 - 1.0;
-        let den = 6.0 * r2 * rc * g * g;
-        let q = 1.0 / (r * den);
-        let f = if r < self.cutoff {
-            self.constant * r * q - self.shift
-        } else {
-            0.0
-        };
-        (f, den * q)
-    }
-
     /// Force at contact, f_a(d + δ₀) with the shift: the value the initial structure balances.
     pub fn contact_force(&self) -> f64 {
         self.force(self.min_distance)
