@@ -196,21 +196,27 @@ unsafe fn kernel_avx512<
     unsafe { kernel::<lanes::Avx512, E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads) }
 }
 
-/// Pairs per block: the pair forces of a block wait in stack arrays (2 kB,
-/// in L1) until the scalar pass sums them into the particles.
-const BLOCK: usize = 64;
+/// The pipeline's ring: two chunks of eight pairs, the one whose laws run and
+/// the next one, whose geometry is under way.
+const BLOCK: usize = 2 * WIDTH;
 
-/// Per-pair results of one block, in list order.
+/// What a pair adds to a particle: (f_x, f_y, torque, 0), one 32-byte
+/// record, so that the sum into particles is two vector read-modify-writes
+/// per pair, not six scalar ones. Each component is summed exactly as a
+/// scalar would be (`a − f` is `a + (−f)` in IEEE arithmetic).
+#[derive(Clone, Copy, Default)]
+#[repr(C, align(32))]
+struct Rec([f64; 4]);
+
+/// Per-pair results of the ring's chunks, in list order.
 struct BlockOut {
-    /// Force on j (the opposite acts on i).
-    fx: [f64; BLOCK],
-    fy: [f64; BLOCK],
-    /// Torques on i and on j.
-    ti: [f64; BLOCK],
-    tj: [f64; BLOCK],
+    /// What the pair adds to j: (f, τ_j, 0).
+    on_j: [Rec; BLOCK],
+    /// What it adds to i: (−f, τ_i, 0).
+    on_i: [Rec; BLOCK],
 }
 
-/// Geometry of the pairs of one block, in list order (first pass of a block).
+/// Geometry of the ring's chunks, in list order (the pipeline's first stage).
 struct Geo {
     dx: [f64; BLOCK],
     dy: [f64; BLOCK],
@@ -310,12 +316,8 @@ unsafe fn kernel<
     loads: &mut Loads,
 ) -> PairStats {
     let n = kin.x.len();
-    let fx = &mut loads.fx[..n];
-    let fy = &mut loads.fy[..n];
-    let torque = &mut loads.torque[..n];
-    fx.fill(0.0);
-    fy.fill(0.0);
-    torque.fill(0.0);
+    // Sums per particle, as records; copied out into `loads` at the end.
+    let mut sums = vec![Rec::default(); n];
 
     let np = pairs.len();
     // The lanes gather by index without bounds checks: every index is checked
@@ -389,10 +391,8 @@ unsafe fn kernel<
         bonds: 0,
     };
     let mut out = BlockOut {
-        fx: [0.0; BLOCK],
-        fy: [0.0; BLOCK],
-        ti: [0.0; BLOCK],
-        tj: [0.0; BLOCK],
+        on_j: [Rec::default(); BLOCK],
+        on_i: [Rec::default(); BLOCK],
     };
     let mut geo = Geo {
         dx: [0.0; BLOCK],
@@ -407,102 +407,92 @@ unsafe fn kernel<
     };
     let (pi, pj) = (&pairs.i[..np], &pairs.j[..np]);
 
-    let mut base = 0;
-    while base < np {
-        let m = BLOCK.min(np - base);
-        // Two passes over the block, so that the long chains of one chunk
-        // (gathers, square roots, divisions) overlap with those of the next.
-        let mut o = 0;
-        while o + WIDTH <= m {
-            unsafe { geometry::<L, H, true>(&k, &p, base + o, WIDTH, &mut geo, o) };
-            o += WIDTH;
-        }
-        if o < m {
-            unsafe { geometry::<L, H, false>(&k, &p, base + o, m - o, &mut geo, o) };
-        }
-        let mut o = 0;
-        while o + WIDTH <= m {
-            unsafe {
-                laws::<L, E, V, F, H, B, true>(&k, &p, base + o, WIDTH, &geo, &mut out, o, &mut acc)
-            };
-            o += WIDTH;
-        }
-        if o < m {
-            unsafe {
-                laws::<L, E, V, F, H, B, false>(
-                    &k,
-                    &p,
-                    base + o,
-                    m - o,
-                    &geo,
-                    &mut out,
-                    o,
-                    &mut acc,
-                )
-            };
-        }
-        // The pair forces of the block into the particles, in list order.
-        // SAFETY: i, j < n (checked above).
-        let (bi, bj) = (&pi[base..base + m], &pj[base..base + m]);
-        if F || B {
-            unsafe { add_block::<true>(fx, fy, torque, bi, bj, &out) };
-        } else {
-            unsafe { add_block::<false>(fx, fy, torque, bi, bj, &out) };
-        }
-        base += m;
+    // A software pipeline over the chunks of eight pairs: the geometry of
+    // chunk c + 1 (gathers, square roots, a division: the divider's work) is
+    // issued before the laws of chunk c and the sum of its forces into the
+    // particles, so that the divider works while the laws run. Chunks are
+    // summed in list order, so the order of every sum is the list's.
+    let chunks = np.div_ceil(WIDTH);
+    // (Macros, not closures: a closure would not inherit the kernel's target features.)
+    macro_rules! geo_chunk {
+        ($c:expr) => {{
+            let (q0, o) = ($c * WIDTH, ($c & 1) * WIDTH);
+            if q0 + WIDTH <= np {
+                unsafe { geometry::<L, H, true>(&k, &p, q0, WIDTH, &mut geo, o) };
+            } else {
+                unsafe { geometry::<L, H, false>(&k, &p, q0, np - q0, &mut geo, o) };
+            }
+        }};
     }
-    // The far pairs: the attraction only, with their own scatter.
+    if chunks > 0 {
+        geo_chunk!(0);
+    }
+    for c in 0..chunks {
+        if c + 1 < chunks {
+            geo_chunk!(c + 1);
+        }
+        let (q0, o) = (c * WIDTH, (c & 1) * WIDTH);
+        let m = WIDTH.min(np - q0);
+        if m == WIDTH {
+            unsafe {
+                laws::<L, E, V, F, H, B, true>(&k, &p, q0, WIDTH, &geo, &mut out, o, 0, &mut acc)
+            };
+        } else {
+            unsafe {
+                laws::<L, E, V, F, H, B, false>(&k, &p, q0, m, &geo, &mut out, o, 0, &mut acc)
+            };
+        }
+        // SAFETY: i, j < n (checked above).
+        let (bi, bj) = (&pi[q0..q0 + m], &pj[q0..q0 + m]);
+        if F || B {
+            unsafe { add_chunk::<true>(&mut sums, bi, bj, &out, 0) };
+        } else {
+            unsafe { add_chunk::<false>(&mut sums, bi, bj, &out, 0) };
+        }
+    }
+    // The far pairs: the attraction only, pipelined likewise (the attraction
+    // of chunk c + 1 before the sum of chunk c).
     if H {
         let nf = pairs.far.len();
         let f = &pairs.far;
         let (fi, fj) = (&f.i[..nf], &f.j[..nf]);
         let (fkx, fky) = (&f.image_x[..nf], &f.image_y[..nf]);
-        let mut base = 0;
-        while base < nf {
-            let m = BLOCK.min(nf - base);
-            let mut o = 0;
-            while o + WIDTH <= m {
-                unsafe {
-                    attraction::<L, true>(
-                        &k,
-                        &p,
-                        (fi, fj, fkx, fky),
-                        base + o,
-                        WIDTH,
-                        &mut out,
-                        o,
-                        &mut acc,
-                    )
-                };
-                o += WIDTH;
-            }
-            if o < m {
-                unsafe {
-                    attraction::<L, false>(
-                        &k,
-                        &p,
-                        (fi, fj, fkx, fky),
-                        base + o,
-                        m - o,
-                        &mut out,
-                        o,
-                        &mut acc,
-                    )
-                };
-            }
-            // SAFETY: as above.
-            unsafe {
-                add_block::<false>(
-                    fx,
-                    fy,
-                    torque,
-                    &fi[base..base + m],
-                    &fj[base..base + m],
-                    &out,
-                )
-            };
-            base += m;
+        let chunks = nf.div_ceil(WIDTH);
+        macro_rules! far_chunk {
+            ($c:expr) => {{
+                let (q0, o) = ($c * WIDTH, ($c & 1) * WIDTH);
+                let lists = (fi, fj, fkx, fky);
+                if q0 + WIDTH <= nf {
+                    unsafe {
+                        attraction::<L, true>(&k, &p, lists, q0, WIDTH, &mut out, o, &mut acc)
+                    };
+                } else {
+                    unsafe {
+                        attraction::<L, false>(&k, &p, lists, q0, nf - q0, &mut out, o, &mut acc)
+                    };
+                }
+            }};
         }
+        if chunks > 0 {
+            far_chunk!(0);
+        }
+        for c in 0..chunks {
+            if c + 1 < chunks {
+                far_chunk!(c + 1);
+            }
+            let (q0, o) = (c * WIDTH, (c & 1) * WIDTH);
+            let m = WIDTH.min(nf - q0);
+            // SAFETY: as above.
+            unsafe { add_chunk::<false>(&mut sums, &fi[q0..q0 + m], &fj[q0..q0 + m], &out, o) };
+        }
+    }
+    for (((s, fx), fy), t) in sums
+        .iter()
+        .zip(&mut loads.fx[..n])
+        .zip(&mut loads.fy[..n])
+        .zip(&mut loads.torque[..n])
+    {
+        (*fx, *fy, *t) = (s.0[0], s.0[1], s.0[2]);
     }
     let max_overlap = unsafe { L::to_array(acc.max_h) }
         .iter()
@@ -631,35 +621,44 @@ unsafe fn attraction<L: Lanes, const FULL: bool>(
         acc.vxy = L::add(acc.vxy, L::mul(fxj, dy));
         acc.vyx = L::add(acc.vyx, L::mul(fyj, dx));
         acc.vyy = L::add(acc.vyy, L::mul(fyj, dy));
-        L::store(out.fx.as_mut_ptr().add(o), fxj);
-        L::store(out.fy.as_mut_ptr().add(o), fyj);
+        let z = k.zero;
+        L::store_records(out.on_j.as_mut_ptr().add(o).cast(), fxj, fyj, z);
+        L::store_records(
+            out.on_i.as_mut_ptr().add(o).cast(),
+            L::neg(fxj),
+            L::neg(fyj),
+            z,
+        );
     }
 }
 
-/// Add the pair forces of a block (`out`, pairs `i`, `j`) into the particles,
-/// in list order: f on j, −f on i, and the torques when `TORQUE`.
+/// Add the pair forces of a chunk (`out[o ..]`, pairs `i`, `j`) into the
+/// particles' records, in list order: (f, τ_j) on j, (−f, τ_i) on i; the
+/// torques only when `TORQUE` (else the records' first two components).
 ///
 /// # Safety
-/// Every index of `i` and `j` must be below the length of `fx`, `fy`, `torque`.
+/// Every index of `i` and `j` must be below the length of `sums`.
 #[inline(always)]
-unsafe fn add_block<const TORQUE: bool>(
-    fx: &mut [f64],
-    fy: &mut [f64],
-    torque: &mut [f64],
+unsafe fn add_chunk<const TORQUE: bool>(
+    sums: &mut [Rec],
     i: &[u32],
     j: &[u32],
     out: &BlockOut,
+    o: usize,
 ) {
-    for q in 0..i.len().min(j.len()).min(BLOCK) {
+    for q in 0..i.len().min(j.len()).min(WIDTH) {
         let (a, b) = (i[q] as usize, j[q] as usize);
+        let r = (o + q) % BLOCK;
+        let (on_j, on_i) = (&out.on_j[r].0, &out.on_i[r].0);
+        let lanes = if TORQUE { 4 } else { 2 };
         unsafe {
-            *fx.get_unchecked_mut(b) += out.fx[q];
-            *fy.get_unchecked_mut(b) += out.fy[q];
-            *fx.get_unchecked_mut(a) -= out.fx[q];
-            *fy.get_unchecked_mut(a) -= out.fy[q];
-            if TORQUE {
-                *torque.get_unchecked_mut(a) += out.ti[q];
-                *torque.get_unchecked_mut(b) += out.tj[q];
+            let s = &mut sums.get_unchecked_mut(b).0;
+            for l in 0..lanes {
+                s[l] += on_j[l];
+            }
+            let s = &mut sums.get_unchecked_mut(a).0;
+            for l in 0..lanes {
+                s[l] += on_i[l];
             }
         }
     }
@@ -738,6 +737,7 @@ unsafe fn laws<
     geo: &Geo,
     out: &mut BlockOut,
     o: usize,
+    oo: usize,
     acc: &mut Acc<L>,
 ) {
     unsafe {
@@ -898,8 +898,6 @@ unsafe fn laws<
         acc.vxy = L::add(acc.vxy, L::mul(fxj, dy));
         acc.vyx = L::add(acc.vyx, L::mul(fyj, dx));
         acc.vyy = L::add(acc.vyy, L::mul(fyj, dy));
-        L::store(out.fx.as_mut_ptr().add(o), fxj);
-        L::store(out.fy.as_mut_ptr().add(o), fyj);
 
         // Torques d/2 f_t on both; a bond's flexural moment M = k_r θ_r (+ partner),
         // −M on j and +M on i; the bond breaks when its neck stress exceeds σ_b.
@@ -939,9 +937,8 @@ unsafe fn laws<
         } else {
             (tq, tq)
         };
-        if F || B {
-            L::store(out.ti.as_mut_ptr().add(o), ti);
-            L::store(out.tj.as_mut_ptr().add(o), tj);
-        }
+        let (on_j, on_i) = (out.on_j.as_mut_ptr().add(oo), out.on_i.as_mut_ptr().add(oo));
+        L::store_records(on_j.cast(), fxj, fyj, tj);
+        L::store_records(on_i.cast(), L::neg(fxj), L::neg(fyj), ti);
     }
 }

@@ -1,13 +1,16 @@
 //! The O(N) loops of one velocity-Verlet step (MODEL.md §1, §3.3) over the
 //! particle arrays, and the per-step observables built from their sums.
 //!
-//! The loops take slices cut to the particle count, so that the bounds checks
-//! hoist out of them. The reductions (the largest displacement, the kinetic
-//! sums) run in a pass of their own with several independent accumulators, so
-//! that the update loops carry no serial dependency and vectorise.
+//! The loops run eight particles at a time on the engine's [`Lanes`] (AVX-512
+//! where the kernel runs on it, the portable lanes otherwise: the same
+//! operations, so the same bits). The reductions (the largest displacement,
+//! the kinetic sums) ride along in the same pass, one accumulator per lane,
+//! so each loop reads and writes every array once.
 
 use super::forces::PairStats;
-use super::lanes::{sum8, Backend};
+#[cfg(target_arch = "x86_64")]
+use super::lanes::Avx512;
+use super::lanes::{sum8, Backend, Lanes, Portable, WIDTH};
 use super::observe::StepObservables;
 use super::schedule;
 
@@ -54,7 +57,10 @@ pub fn kick_drift(
         Backend::Avx512 => unsafe {
             kick_drift_avx512(p, kick, dt, ratio, build_x, build_y, build_scale)
         },
-        _ => kick_drift_body(p, kick, dt, ratio, build_x, build_y, build_scale),
+        // SAFETY: the portable lanes need no CPU feature.
+        _ => unsafe {
+            kick_drift_body::<Portable>(p, kick, dt, ratio, build_x, build_y, build_scale)
+        },
     }
 }
 
@@ -69,11 +75,14 @@ unsafe fn kick_drift_avx512(
     build_y: &[f64],
     build_scale: f64,
 ) -> f64 {
-    kick_drift_body(p, kick, dt, ratio, build_x, build_y, build_scale)
+    unsafe { kick_drift_body::<Avx512>(p, kick, dt, ratio, build_x, build_y, build_scale) }
 }
 
+/// One pass over the particles, eight at a time: the kick, the drift and
+/// the displacement since the build, reduced by `max` per lane (exact, so
+/// the grouping does not matter); the N mod 8 last ones one by one.
 #[inline(always)]
-fn kick_drift_body(
+unsafe fn kick_drift_body<L: Lanes>(
     p: Particles,
     kick: Kick,
     dt: f64,
@@ -88,7 +97,49 @@ fn kick_drift_body(
     let (angle, omega) = (&mut p.angle[..n], &mut p.omega[..n]);
     let (fx, fy, torque) = (&p.fx[..n], &p.fy[..n], &p.torque[..n]);
     let (bx, by) = (&build_x[..n], &build_y[..n]);
-    for k in 0..n {
+    let whole = n - n % WIDTH;
+    let mut largest = 0.0;
+    unsafe {
+        let s = |v: f64| L::splat(v);
+        let (half, half_rot, dt_l, ratio_l, scale) = (
+            s(kick.half),
+            s(kick.half_rot),
+            s(dt),
+            s(ratio),
+            s(build_scale),
+        );
+        let mut lane = s(0.0);
+        for k in (0..whole).step_by(WIDTH) {
+            let u = L::add(
+                L::load(vx.as_ptr().add(k)),
+                L::mul(half, L::load(fx.as_ptr().add(k))),
+            );
+            let v = L::add(
+                L::load(vy.as_ptr().add(k)),
+                L::mul(half, L::load(fy.as_ptr().add(k))),
+            );
+            let w = L::add(
+                L::load(omega.as_ptr().add(k)),
+                L::mul(half_rot, L::load(torque.as_ptr().add(k))),
+            );
+            L::store(vx.as_mut_ptr().add(k), u);
+            L::store(vy.as_mut_ptr().add(k), v);
+            L::store(omega.as_mut_ptr().add(k), w);
+            let xk = L::mul(L::add(L::load(x.as_ptr().add(k)), L::mul(dt_l, u)), ratio_l);
+            let yk = L::mul(L::add(L::load(y.as_ptr().add(k)), L::mul(dt_l, v)), ratio_l);
+            L::store(x.as_mut_ptr().add(k), xk);
+            L::store(y.as_mut_ptr().add(k), yk);
+            let a = angle.as_mut_ptr().add(k);
+            L::store(a, L::add(L::load(a), L::mul(dt_l, w)));
+            let ddx = L::sub(xk, L::mul(scale, L::load(bx.as_ptr().add(k))));
+            let ddy = L::sub(yk, L::mul(scale, L::load(by.as_ptr().add(k))));
+            lane = L::max(L::add(L::mul(ddx, ddx), L::mul(ddy, ddy)), lane);
+        }
+        for d in L::to_array(lane) {
+            largest = larger(largest, d);
+        }
+    }
+    for k in whole..n {
         let u = vx[k] + kick.half * fx[k];
         let v = vy[k] + kick.half * fy[k];
         let w = omega[k] + kick.half_rot * torque[k];
@@ -98,35 +149,13 @@ fn kick_drift_body(
         x[k] = (x[k] + dt * u) * ratio;
         y[k] = (y[k] + dt * v) * ratio;
         angle[k] += dt * w;
-    }
-    // The largest displacement, in LANES running maxima (particle k in lane
-    // k mod LANES) so that the loop carries no serial dependency; the maximum
-    // of a set does not depend on the order in which it is taken.
-    let mut lane = [0.0f64; LANES];
-    let chunks = x
-        .chunks_exact(LANES)
-        .zip(y.chunks_exact(LANES))
-        .zip(bx.chunks_exact(LANES).zip(by.chunks_exact(LANES)));
-    for ((cx, cy), (cbx, cby)) in chunks {
-        for l in 0..LANES {
-            let ddx = cx[l] - build_scale * cbx[l];
-            let ddy = cy[l] - build_scale * cby[l];
-            lane[l] = larger(lane[l], ddx * ddx + ddy * ddy);
-        }
-    }
-    for k in n - n % LANES..n {
         let ddx = x[k] - build_scale * bx[k];
         let ddy = y[k] - build_scale * by[k];
-        lane[0] = larger(lane[0], ddx * ddx + ddy * ddy);
+        largest = larger(largest, ddx * ddx + ddy * ddy);
     }
-    lane.iter().fold(0.0, |m, &d| larger(m, d))
+    largest
 }
 
-/// Independent running maxima of the displacement criterion.
-const LANES: usize = 4;
-
-/// max(m, d) for a running maximum m that is never NaN: a NaN d is ignored,
-/// as by `f64::max`, but in one instruction on the loop-carried path.
 #[inline(always)]
 fn larger(m: f64, d: f64) -> f64 {
     if d > m {
@@ -162,7 +191,8 @@ pub fn kick_sum(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the backend is only ever Avx512 on a CPU that has it.
         Backend::Avx512 => unsafe { kick_sum_avx512(vx, vy, omega, fx, fy, torque, kick) },
-        _ => kick_sum_body(vx, vy, omega, fx, fy, torque, kick),
+        // SAFETY: the portable lanes need no CPU feature.
+        _ => unsafe { kick_sum_body::<Portable>(vx, vy, omega, fx, fy, torque, Some(kick)) },
     }
 }
 
@@ -177,64 +207,81 @@ unsafe fn kick_sum_avx512(
     torque: &[f64],
     kick: Kick,
 ) -> KineticSums {
-    kick_sum_body(vx, vy, omega, fx, fy, torque, kick)
+    unsafe { kick_sum_body::<Avx512>(vx, vy, omega, fx, fy, torque, Some(kick)) }
 }
 
+/// The kinetic sums of the current velocities (the same sums as [`kick_sum`]).
+pub fn kinetic_sums(vx: &[f64], vy: &[f64], omega: &[f64]) -> KineticSums {
+    let (mut u, mut v, mut w) = (vx.to_vec(), vy.to_vec(), omega.to_vec());
+    // SAFETY: the portable lanes need no CPU feature; without a kick nothing
+    // is changed and the forces are not read.
+    unsafe { kick_sum_body::<Portable>(&mut u, &mut v, &mut w, &[], &[], &[], None) }
+}
+
+/// The second half kick (if any) and the kinetic sums in one pass, eight
+/// particles at a time: lane l sums the particles k ≡ l (mod 8) of the whole
+/// chunks, lane 0 then the N mod 8 last ones, and the lanes are added in
+/// [`sum8`]'s fixed order.
 #[inline(always)]
-fn kick_sum_body(
+unsafe fn kick_sum_body<L: Lanes>(
     vx: &mut [f64],
     vy: &mut [f64],
     omega: &mut [f64],
     fx: &[f64],
     fy: &[f64],
     torque: &[f64],
-    kick: Kick,
+    kick: Option<Kick>,
 ) -> KineticSums {
     let n = vx.len();
     let (vx, vy, omega) = (&mut vx[..n], &mut vy[..n], &mut omega[..n]);
-    let (fx, fy, torque) = (&fx[..n], &fy[..n], &torque[..n]);
-    for k in 0..n {
-        vx[k] += kick.half * fx[k];
-        vy[k] += kick.half * fy[k];
-        omega[k] += kick.half_rot * torque[k];
-    }
-    kinetic_body(vx, vy, omega)
-}
-
-/// The kinetic sums of the current velocities (the same sums as [`kick_sum`]).
-pub fn kinetic_sums(vx: &[f64], vy: &[f64], omega: &[f64]) -> KineticSums {
-    kinetic_body(vx, vy, omega)
-}
-
-#[inline(always)]
-fn kinetic_body(vx: &[f64], vy: &[f64], omega: &[f64]) -> KineticSums {
-    let n = vx.len();
-    let (vx, vy, omega) = (&vx[..n], &vy[..n], &omega[..n]);
-    // Eight partial sums (particle k in sum k mod 8, the last n mod 8
-    // particles in sum 0), added in a fixed tree at the end: an eighth of the
-    // loop-carried dependency of one running sum, and eight lanes to vectorise.
-    let mut u2 = [0.0f64; 8];
-    let mut uv = [0.0f64; 8];
-    let mut v2 = [0.0f64; 8];
-    let mut w2 = [0.0f64; 8];
-    let chunks = vx
-        .chunks_exact(8)
-        .zip(vy.chunks_exact(8))
-        .zip(omega.chunks_exact(8));
-    for ((cu, cv), cw) in chunks {
-        for l in 0..8 {
-            u2[l] += cu[l] * cu[l];
-            uv[l] += cu[l] * cv[l];
-            v2[l] += cv[l] * cv[l];
-            w2[l] += cw[l] * cw[l];
+    let whole = n - n % WIDTH;
+    let (mut u2, mut uv, mut v2, mut w2);
+    unsafe {
+        let zero = L::splat(0.0);
+        let (mut su2, mut suv, mut sv2, mut sw2) = (zero, zero, zero, zero);
+        let (fx, fy, torque) = match kick {
+            Some(_) => (&fx[..n], &fy[..n], &torque[..n]),
+            None => (&[][..], &[][..], &[][..]),
+        };
+        for k in (0..whole).step_by(WIDTH) {
+            let (pu, pv, pw) = (
+                vx.as_mut_ptr().add(k),
+                vy.as_mut_ptr().add(k),
+                omega.as_mut_ptr().add(k),
+            );
+            let (mut u, mut v, mut w) = (L::load(pu), L::load(pv), L::load(pw));
+            if let Some(kick) = kick {
+                let (half, half_rot) = (L::splat(kick.half), L::splat(kick.half_rot));
+                u = L::add(u, L::mul(half, L::load(fx.as_ptr().add(k))));
+                v = L::add(v, L::mul(half, L::load(fy.as_ptr().add(k))));
+                w = L::add(w, L::mul(half_rot, L::load(torque.as_ptr().add(k))));
+                L::store(pu, u);
+                L::store(pv, v);
+                L::store(pw, w);
+            }
+            su2 = L::add(su2, L::mul(u, u));
+            suv = L::add(suv, L::mul(u, v));
+            sv2 = L::add(sv2, L::mul(v, v));
+            sw2 = L::add(sw2, L::mul(w, w));
         }
-    }
-    for k in n - n % 8..n {
-        let (u, v, w) = (vx[k], vy[k], omega[k]);
-        u2[0] += u * u;
-        uv[0] += u * v;
-        v2[0] += v * v;
-        w2[0] += w * w;
+        (u2, uv, v2, w2) = (
+            L::to_array(su2),
+            L::to_array(suv),
+            L::to_array(sv2),
+            L::to_array(sw2),
+        );
+        for k in whole..n {
+            if let Some(kick) = kick {
+                vx[k] += kick.half * fx[k];
+                vy[k] += kick.half * fy[k];
+                omega[k] += kick.half_rot * torque[k];
+            }
+            let (u, v, w) = (vx[k], vy[k], omega[k]);
+            u2[0] += u * u;
+            uv[0] += u * v;
+            v2[0] += v * v;
+            w2[0] += w * w;
+        }
     }
     KineticSums {
         translation: [sum8(u2), sum8(uv), sum8(v2)],
@@ -242,8 +289,6 @@ fn kinetic_body(vx: &[f64], vy: &[f64], omega: &[f64]) -> KineticSums {
     }
 }
 
-/// One step's observables (MODEL.md §4) of `n` particles with moment of
-/// inertia `inertia` in a cell of side `side` at time `time`.
 pub fn observables(
     time: f64,
     side: f64,

@@ -105,6 +105,10 @@ pub unsafe trait Lanes {
     /// elsewhere, into the first `n` bytes at `p`.
     unsafe fn store_bytes_n(p: *mut u8, a: u8, one: u8, b: u8, two: u8, n: usize);
 
+    /// Eight records of four, `(a[l], b[l], c[l], 0)` for lane l, at `p`
+    /// (32 contiguous f64s): the pair forces for the sum into particles.
+    unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F);
+
     /// The lanes, for reductions done in a fixed order by the caller.
     unsafe fn to_array(v: Self::F) -> [f64; WIDTH];
 }
@@ -277,6 +281,17 @@ unsafe impl Lanes for Portable {
         }
     }
     #[inline(always)]
+    unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F) {
+        for l in 0..WIDTH {
+            unsafe {
+                *p.add(4 * l) = a[l];
+                *p.add(4 * l + 1) = b[l];
+                *p.add(4 * l + 2) = c[l];
+                *p.add(4 * l + 3) = 0.0;
+            }
+        }
+    }
+    #[inline(always)]
     unsafe fn to_array(v: Self::F) -> [f64; WIDTH] {
         v
     }
@@ -439,7 +454,34 @@ mod avx512 {
                 _mm_maskz_mov_epi8(b as u16, _mm_set1_epi8(two as i8)),
                 _mm_set1_epi8(one as i8),
             );
-            unsafe { _mm_mask_storeu_epi8(p as *mut i8, tail(n) as u16, v) }
+            // A whole chunk as one 8-byte store: a masked 16-byte store would
+            // stall the next chunk's load of the 8 bytes after it.
+            if n >= WIDTH {
+                unsafe { _mm_storel_epi64(p as *mut __m128i, v) }
+            } else {
+                unsafe { _mm_mask_storeu_epi8(p as *mut i8, tail(n) as u16, v) }
+            }
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+        unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F) {
+            // Interleave (a, b) and (c, 0) by pairs of lanes, then the pairs
+            // into records: eight two-source permutes, four 64-byte stores.
+            let z = _mm512_setzero_pd();
+            let lo = _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0);
+            let hi = _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4);
+            let ab_lo = _mm512_permutex2var_pd(a, lo, b);
+            let ab_hi = _mm512_permutex2var_pd(a, hi, b);
+            let cz_lo = _mm512_permutex2var_pd(c, lo, z);
+            let cz_hi = _mm512_permutex2var_pd(c, hi, z);
+            let first = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0);
+            let second = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);
+            unsafe {
+                _mm512_storeu_pd(p, _mm512_permutex2var_pd(ab_lo, first, cz_lo));
+                _mm512_storeu_pd(p.add(8), _mm512_permutex2var_pd(ab_lo, second, cz_lo));
+                _mm512_storeu_pd(p.add(16), _mm512_permutex2var_pd(ab_hi, first, cz_hi));
+                _mm512_storeu_pd(p.add(24), _mm512_permutex2var_pd(ab_hi, second, cz_hi));
+            }
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
