@@ -8,9 +8,11 @@
 //! AVX-512 where the CPU has it, with the same bits on the portable lanes.
 //!
 //! Every pair is evaluated branch-free, its laws selected by masks (touching,
-//! bonded, sliding, in range); the pair forces of a block of the list are then
-//! summed into the particles in list order by one scalar pass, so that the
-//! sum order, and hence every bit of the result, does not depend on the lanes.
+//! bonded, sliding, in range). The list is walked as a software pipeline over
+//! chunks of eight pairs: the geometry of the next chunk (the divider's work)
+//! is issued before the laws of this one, whose pair forces are then summed
+//! into the particles in list order, as 32-byte records, so that the sum
+//! order, and hence every bit of the result, does not depend on the lanes.
 
 use super::contact::bond::state as bond_state;
 use super::contact::Coefficients;
@@ -412,38 +414,34 @@ unsafe fn kernel<
     // issued before the laws of chunk c and the sum of its forces into the
     // particles, so that the divider works while the laws run. Chunks are
     // summed in list order, so the order of every sum is the list's.
-    let chunks = np.div_ceil(WIDTH);
-    // (Macros, not closures: a closure would not inherit the kernel's target features.)
-    macro_rules! geo_chunk {
-        ($c:expr) => {{
-            let (q0, o) = ($c * WIDTH, ($c & 1) * WIDTH);
-            if q0 + WIDTH <= np {
-                unsafe { geometry::<L, H, true>(&k, &p, q0, WIDTH, &mut geo, o) };
-            } else {
-                unsafe { geometry::<L, H, false>(&k, &p, q0, np - q0, &mut geo, o) };
-            }
-        }};
-    }
-    if chunks > 0 {
-        geo_chunk!(0);
-    }
-    for c in 0..chunks {
-        if c + 1 < chunks {
-            geo_chunk!(c + 1);
+    // (One call site per stage and variant: the kernel is instantiated for
+    // every law set, and each inlined copy costs compile time.)
+    let full = np / WIDTH;
+    for c in 0..=full {
+        if c < full {
+            unsafe { geometry::<L, H, true>(&k, &p, c * WIDTH, WIDTH, &mut geo, (c & 1) * WIDTH) };
         }
-        let (q0, o) = (c * WIDTH, (c & 1) * WIDTH);
-        let m = WIDTH.min(np - q0);
-        if m == WIDTH {
+        if c > 0 {
+            let (q0, o) = ((c - 1) * WIDTH, ((c - 1) & 1) * WIDTH);
             unsafe {
                 laws::<L, E, V, F, H, B, true>(&k, &p, q0, WIDTH, &geo, &mut out, o, 0, &mut acc)
             };
-        } else {
-            unsafe {
-                laws::<L, E, V, F, H, B, false>(&k, &p, q0, m, &geo, &mut out, o, 0, &mut acc)
-            };
+            // SAFETY: i, j < n (checked above).
+            let (bi, bj) = (&pi[q0..q0 + WIDTH], &pj[q0..q0 + WIDTH]);
+            if F || B {
+                unsafe { add_chunk::<true>(&mut sums, bi, bj, &out, 0) };
+            } else {
+                unsafe { add_chunk::<false>(&mut sums, bi, bj, &out, 0) };
+            }
         }
-        // SAFETY: i, j < n (checked above).
-        let (bi, bj) = (&pi[q0..q0 + m], &pj[q0..q0 + m]);
+    }
+    let q0 = full * WIDTH;
+    if q0 < np {
+        let m = np - q0;
+        unsafe { geometry::<L, H, false>(&k, &p, q0, m, &mut geo, 0) };
+        unsafe { laws::<L, E, V, F, H, B, false>(&k, &p, q0, m, &geo, &mut out, 0, 0, &mut acc) };
+        // SAFETY: as above.
+        let (bi, bj) = (&pi[q0..np], &pj[q0..np]);
         if F || B {
             unsafe { add_chunk::<true>(&mut sums, bi, bj, &out, 0) };
         } else {
@@ -457,33 +455,26 @@ unsafe fn kernel<
         let f = &pairs.far;
         let (fi, fj) = (&f.i[..nf], &f.j[..nf]);
         let (fkx, fky) = (&f.image_x[..nf], &f.image_y[..nf]);
-        let chunks = nf.div_ceil(WIDTH);
-        macro_rules! far_chunk {
-            ($c:expr) => {{
-                let (q0, o) = ($c * WIDTH, ($c & 1) * WIDTH);
-                let lists = (fi, fj, fkx, fky);
-                if q0 + WIDTH <= nf {
-                    unsafe {
-                        attraction::<L, true>(&k, &p, lists, q0, WIDTH, &mut out, o, &mut acc)
-                    };
-                } else {
-                    unsafe {
-                        attraction::<L, false>(&k, &p, lists, q0, nf - q0, &mut out, o, &mut acc)
-                    };
-                }
-            }};
-        }
-        if chunks > 0 {
-            far_chunk!(0);
-        }
-        for c in 0..chunks {
-            if c + 1 < chunks {
-                far_chunk!(c + 1);
+        let lists = (fi, fj, fkx, fky);
+        let full = nf / WIDTH;
+        for c in 0..=full {
+            if c < full {
+                let (q0, o) = (c * WIDTH, (c & 1) * WIDTH);
+                unsafe { attraction::<L, true>(&k, &p, lists, q0, WIDTH, &mut out, o, &mut acc) };
             }
-            let (q0, o) = (c * WIDTH, (c & 1) * WIDTH);
-            let m = WIDTH.min(nf - q0);
+            if c > 0 {
+                let (q0, o) = ((c - 1) * WIDTH, ((c - 1) & 1) * WIDTH);
+                // SAFETY: as above.
+                let (bi, bj) = (&fi[q0..q0 + WIDTH], &fj[q0..q0 + WIDTH]);
+                unsafe { add_chunk::<false>(&mut sums, bi, bj, &out, o) };
+            }
+        }
+        let q0 = full * WIDTH;
+        if q0 < nf {
+            let m = nf - q0;
+            unsafe { attraction::<L, false>(&k, &p, lists, q0, m, &mut out, 0, &mut acc) };
             // SAFETY: as above.
-            unsafe { add_chunk::<false>(&mut sums, &fi[q0..q0 + m], &fj[q0..q0 + m], &out, o) };
+            unsafe { add_chunk::<false>(&mut sums, &fi[q0..nf], &fj[q0..nf], &out, 0) };
         }
     }
     for (((s, fx), fy), t) in sums
@@ -902,7 +893,16 @@ unsafe fn laws<
         // Torques d/2 f_t on both; a bond's flexural moment M = k_r θ_r (+ partner),
         // −M on j and +M on i; the bond breaks when its neck stress exceeds σ_b.
         let tq = if F { L::mul(k.half, f_t) } else { k.zero };
-        let (ti, tj) = if B {
+        let (ti, tj) = if B && bonded == 0 {
+            // No bond in the chunk (the rule once a packing's bonds have
+            // broken): what the general branch computes with every bond mask
+            // clear, without the moment and the breakage test.
+            let theta_mem = ld(p.rot.add(q0));
+            st(p.rot.add(q0), L::keep(in_range, theta_mem));
+            let broken_out = (s_broken & in_range) & L::ge(h, k.zero);
+            L::store_bytes_n(p.bond.add(q0), 0, 0, broken_out, bond_state::BROKEN, n);
+            (L::add(tq, k.zero), L::sub(tq, k.zero))
+        } else if B {
             let rel_omega = L::sub(om_j, om_i);
             let theta_mem = ld(p.rot.add(q0));
             let theta_old = L::select(newly, k.zero, theta_mem);
