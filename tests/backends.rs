@@ -7,7 +7,10 @@
 mod common;
 
 use common::{same_samples, short_job};
+use sweep::engine::contact::Coefficients;
+use sweep::engine::forces::{compute_on, Kinematics, Loads};
 use sweep::engine::lanes::Backend;
+use sweep::engine::neighbor::PairList;
 use sweep::engine::params::Laws;
 use sweep::engine::{Sample, Simulation};
 
@@ -64,5 +67,88 @@ fn forces_of_a_dense_packing_are_bit_identical_on_every_backend() {
             assert_eq!(gy[k].to_bits(), fy[k].to_bits(), "{b:?} fy[{k}]");
             assert_eq!(gt[k].to_bits(), tq[k].to_bits(), "{b:?} torque[{k}]");
         }
+    }
+}
+
+/// Reverse a list (near and far): the kernel then cannot read the i-side
+/// values as windows (the list no longer runs in ascending i) and gathers them.
+fn reversed(p: &PairList) -> PairList {
+    let mut q = p.clone();
+    q.i.reverse();
+    q.j.reverse();
+    q.image_x.reverse();
+    q.image_y.reverse();
+    q.tangential.reverse();
+    q.bond.reverse();
+    q.rotation.reverse();
+    q.far.i.reverse();
+    q.far.j.reverse();
+    q.far.image_x.reverse();
+    q.far.image_y.reverse();
+    q
+}
+
+#[test]
+fn forces_do_not_depend_on_how_the_kernel_reads_the_list() {
+    // A dense packing with every law on; its list runs in ascending i, so
+    // most chunks read i as windows. Reversed, every chunk gathers, and the
+    // pairs are summed in the opposite order: the same forces to rounding.
+    let mut job = short_job(300, 5);
+    job.protocol.target_density = 0.9;
+    job.protocol.post_relax_ns = 0.01;
+    let mut sim = Simulation::new(&job).unwrap();
+    let mut samples = Vec::new();
+    sim.run_to_end(&mut samples).unwrap();
+    let st = sim.state();
+    assert!(st.pairs.i.windows(2).all(|w| w[0] <= w[1]));
+    assert!(st.pairs.far.i.windows(2).all(|w| w[0] <= w[1]));
+    assert!(st.pairs.len() > 300 && st.pairs.far.len() > 100);
+    let c = Coefficients::new(&job.model);
+    let n = st.x.len();
+    let kin = Kinematics {
+        x: &st.x,
+        y: &st.y,
+        vx: &st.vx,
+        vy: &st.vy,
+        omega: &st.omega,
+    };
+    for b in Backend::available() {
+        let eval = |mut pairs: PairList| {
+            let (mut fx, mut fy, mut tq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let mut loads = Loads {
+                fx: &mut fx,
+                fy: &mut fy,
+                torque: &mut tq,
+            };
+            let stats = compute_on(b, &c, sim.dt(), 0.0, st.side, &kin, &mut pairs, &mut loads);
+            (fx, fy, tq, stats, pairs)
+        };
+        let (fx, fy, tq, s, p) = eval(st.pairs.clone());
+        let (gx, gy, gt, t, q) = eval(reversed(&st.pairs));
+        let scale = fx.iter().chain(&fy).fold(0.0f64, |m, f| m.max(f.abs()));
+        let tscale = tq.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+        assert!(scale > 0.0 && tscale > 0.0);
+        for k in 0..n {
+            // Rounding of sums of a few terms: 1e-12 of the largest force.
+            assert!((fx[k] - gx[k]).abs() <= 1e-12 * scale, "{b:?} fx[{k}]");
+            assert!((fy[k] - gy[k]).abs() <= 1e-12 * scale, "{b:?} fy[{k}]");
+            assert!((tq[k] - gt[k]).abs() <= 1e-12 * tscale, "{b:?} torque[{k}]");
+        }
+        assert_eq!((s.contacts, s.bonds), (t.contacts, t.bonds), "{b:?}");
+        assert_eq!(s.max_overlap, t.max_overlap, "{b:?}");
+        for a in 0..4 {
+            let v = s.virial[a];
+            assert!(
+                (v - t.virial[a]).abs() <= 1e-12 * v.abs().max(1e-30),
+                "{b:?} virial"
+            );
+        }
+        // The history written back is the same pair by pair.
+        assert_eq!(
+            reversed(&p).tangential,
+            q.tangential,
+            "{b:?} tangential history"
+        );
+        assert_eq!(reversed(&p).bond, q.bond, "{b:?} bond states");
     }
 }

@@ -210,12 +210,19 @@ const BLOCK: usize = 2 * WIDTH;
 #[repr(C, align(32))]
 struct Rec([f64; 4]);
 
-/// Per-pair results of the ring's chunks, in list order.
+/// What a pair adds without torques: f on j, −f on i (16 bytes).
+#[derive(Clone, Copy, Default)]
+#[repr(C, align(16))]
+struct Force([f64; 2]);
+
+/// Per-pair results of the ring's chunks, in list order: one record per
+/// pair, for both particles (the sum subtracts what i gets, so −f is not
+/// stored: `a − f` is `a + (−f)` in IEEE arithmetic).
 struct BlockOut {
-    /// What the pair adds to j: (f, τ_j, 0).
-    on_j: [Rec; BLOCK],
-    /// What it adds to i: (−f, τ_i, 0).
-    on_i: [Rec; BLOCK],
+    /// With torques: (f_x, f_y, τ_j, −τ_i).
+    rec: [Rec; BLOCK],
+    /// Without: (f_x, f_y).
+    force: [Force; BLOCK],
 }
 
 /// Geometry of the ring's chunks, in list order (the pipeline's first stage).
@@ -249,6 +256,64 @@ struct Ptrs {
     xi: *mut f64,
     bond: *mut u8,
     rot: *mut f64,
+    /// Particles.
+    n: usize,
+    /// Whether the near / far list runs in ascending i (see [`ISide`]).
+    near_ascending: bool,
+    far_ascending: bool,
+}
+
+/// Where a chunk's i-side values come from. The lists run in ascending i
+/// (the neighbour search builds them so; the kernel checks it), so the i of
+/// eight consecutive pairs usually lie within sixteen particles: they are
+/// then read as a window (two loads and a permute) in place of a gather.
+/// The same values either way, so the same bits.
+#[derive(Clone, Copy)]
+struct ISide<L: Lanes> {
+    ii: L::I,
+    /// The window's first particle and the indices relative to it.
+    window: Option<(usize, L::W)>,
+}
+
+impl<L: Lanes> ISide<L> {
+    /// The i-side of the chunk at `q0` of a list (`pi`, ascending if
+    /// `ascending`) whose indices in lanes are `ii`.
+    #[inline(always)]
+    unsafe fn new<const FULL: bool>(
+        pi: *const u32,
+        q0: usize,
+        ii: L::I,
+        ascending: bool,
+        n: usize,
+    ) -> Self {
+        let mut window = None;
+        if FULL && ascending {
+            let (first, last) = unsafe { (*pi.add(q0), *pi.add(q0 + WIDTH - 1)) };
+            if last.wrapping_sub(first) < 16 && first as usize + 16 <= n {
+                window = Some((first as usize, unsafe { L::window_index(ii, first) }));
+            }
+        }
+        ISide { ii, window }
+    }
+
+    /// `base[i]` in every lane.
+    #[inline(always)]
+    unsafe fn fetch(&self, base: *const f64) -> L::F {
+        unsafe {
+            match self.window {
+                Some((first, w)) => L::window(base.add(first), w),
+                None => L::gather(base, self.ii),
+            }
+        }
+    }
+}
+
+/// Whether `v` never decreases (written so that it vectorises).
+#[inline(always)]
+fn ascending(v: &[u32]) -> bool {
+    v.iter()
+        .zip(v.iter().skip(1))
+        .fold(true, |ok, (a, b)| ok & (a <= b))
 }
 
 /// The coefficients of a step, one per lane.
@@ -345,6 +410,9 @@ unsafe fn kernel<
         xi: pairs.tangential.as_mut_ptr(),
         bond: pairs.bond.as_mut_ptr(),
         rot: pairs.rotation.as_mut_ptr(),
+        n,
+        near_ascending: ascending(&pairs.i),
+        far_ascending: ascending(&pairs.far.i),
     };
     let s = |v: f64| unsafe { L::splat(v) };
     let hz = c.hertz;
@@ -393,8 +461,8 @@ unsafe fn kernel<
         bonds: 0,
     };
     let mut out = BlockOut {
-        on_j: [Rec::default(); BLOCK],
-        on_i: [Rec::default(); BLOCK],
+        rec: [Rec::default(); BLOCK],
+        force: [Force::default(); BLOCK],
     };
     let mut geo = Geo {
         dx: [0.0; BLOCK],
@@ -559,7 +627,7 @@ fn valid<const FULL: bool>(n: usize) -> u8 {
 unsafe fn separation<L: Lanes, const FULL: bool>(
     k: &Consts<L>,
     p: &Ptrs,
-    (ii, jj): (L::I, L::I),
+    (ii, jj): (ISide<L>, L::I),
     kx: *const f64,
     ky: *const f64,
     q0: usize,
@@ -574,11 +642,11 @@ unsafe fn separation<L: Lanes, const FULL: bool>(
             }
         };
         let dx = L::add(
-            L::sub(L::gather(p.x, jj), L::gather(p.x, ii)),
+            L::sub(L::gather(p.x, jj), ii.fetch(p.x)),
             L::mul(ld(kx.add(q0)), k.side),
         );
         let dy = L::add(
-            L::sub(L::gather(p.y, jj), L::gather(p.y, ii)),
+            L::sub(L::gather(p.y, jj), ii.fetch(p.y)),
             L::mul(ld(ky.add(q0)), k.side),
         );
         (dx, dy, L::add(L::mul(dx, dx), L::mul(dy, dy)))
@@ -600,8 +668,9 @@ unsafe fn attraction<L: Lanes, const FULL: bool>(
     acc: &mut Acc<L>,
 ) {
     unsafe {
-        let ii_jj = indices::<L, FULL>(pi.as_ptr(), pj.as_ptr(), q0, n);
-        let (dx, dy, r2) = separation::<L, FULL>(k, p, ii_jj, kx.as_ptr(), ky.as_ptr(), q0, n);
+        let (ii, jj) = indices::<L, FULL>(pi.as_ptr(), pj.as_ptr(), q0, n);
+        let ii = ISide::<L>::new::<FULL>(pi.as_ptr(), q0, ii, p.far_ascending, p.n);
+        let (dx, dy, r2) = separation::<L, FULL>(k, p, (ii, jj), kx.as_ptr(), ky.as_ptr(), q0, n);
         let in_range = L::lt(r2, k.cutoff2) & valid::<FULL>(n);
         let r = L::sqrt(r2);
         let (inv_r, fa) = hamaker::<L>(k, r);
@@ -612,20 +681,15 @@ unsafe fn attraction<L: Lanes, const FULL: bool>(
         acc.vxy = L::add(acc.vxy, L::mul(fxj, dy));
         acc.vyx = L::add(acc.vyx, L::mul(fyj, dx));
         acc.vyy = L::add(acc.vyy, L::mul(fyj, dy));
-        let z = k.zero;
-        L::store_records(out.on_j.as_mut_ptr().add(o).cast(), fxj, fyj, z);
-        L::store_records(
-            out.on_i.as_mut_ptr().add(o).cast(),
-            L::neg(fxj),
-            L::neg(fyj),
-            z,
-        );
+        L::store_pairs(out.force.as_mut_ptr().add(o).cast(), fxj, fyj);
     }
 }
 
 /// Add the pair forces of a chunk (`out[o ..]`, pairs `i`, `j`) into the
-/// particles' records, in list order: (f, τ_j) on j, (−f, τ_i) on i; the
-/// torques only when `TORQUE` (else the records' first two components).
+/// particles' records, in list order: (f, τ_j) on j, (−f, τ_i) on i, as
+/// f − f and τ_i − (−τ_i) (the same bits), from `out.rec` when `TORQUE`,
+/// else f only from `out.force`. The records' fourth component takes what
+/// the first three leave over and is never read.
 ///
 /// # Safety
 /// Every index of `i` and `j` must be below the length of `sums`.
@@ -640,16 +704,28 @@ unsafe fn add_chunk<const TORQUE: bool>(
     for q in 0..i.len().min(j.len()).min(WIDTH) {
         let (a, b) = (i[q] as usize, j[q] as usize);
         let r = (o + q) % BLOCK;
-        let (on_j, on_i) = (&out.on_j[r].0, &out.on_i[r].0);
-        let lanes = if TORQUE { 4 } else { 2 };
         unsafe {
-            let s = &mut sums.get_unchecked_mut(b).0;
-            for l in 0..lanes {
-                s[l] += on_j[l];
-            }
-            let s = &mut sums.get_unchecked_mut(a).0;
-            for l in 0..lanes {
-                s[l] += on_i[l];
+            if TORQUE {
+                let f = &out.rec[r].0;
+                let s = &mut sums.get_unchecked_mut(b).0;
+                for l in 0..4 {
+                    s[l] += f[l];
+                }
+                let f = [f[0], f[1], f[3], f[2]];
+                let s = &mut sums.get_unchecked_mut(a).0;
+                for l in 0..4 {
+                    s[l] -= f[l];
+                }
+            } else {
+                let f = &out.force[r].0;
+                let s = &mut sums.get_unchecked_mut(b).0;
+                for l in 0..2 {
+                    s[l] += f[l];
+                }
+                let s = &mut sums.get_unchecked_mut(a).0;
+                for l in 0..2 {
+                    s[l] -= f[l];
+                }
             }
         }
     }
@@ -682,8 +758,9 @@ unsafe fn geometry<L: Lanes, const H: bool, const FULL: bool>(
 ) {
     unsafe {
         // x_j − x_i + k L, r, overlap h = 1 − r.
-        let ii_jj = indices::<L, FULL>(p.pi, p.pj, q0, n);
-        let (dx, dy, r2) = separation::<L, FULL>(k, p, ii_jj, p.kx, p.ky, q0, n);
+        let (ii, jj) = indices::<L, FULL>(p.pi, p.pj, q0, n);
+        let ii = ISide::<L>::new::<FULL>(p.pi, q0, ii, p.near_ascending, p.n);
+        let (dx, dy, r2) = separation::<L, FULL>(k, p, (ii, jj), p.kx, p.ky, q0, n);
         let in_range = L::lt(r2, k.cutoff2) & valid::<FULL>(n);
         let r = L::sqrt(r2);
         let h = L::sub(k.one, r);
@@ -747,6 +824,7 @@ unsafe fn laws<
             }
         };
         let (ii, jj) = indices::<L, FULL>(p.pi, p.pj, q0, n);
+        let ii = ISide::<L>::new::<FULL>(p.pi, q0, ii, p.near_ascending, p.n);
         let dx = L::load(geo.dx.as_ptr().add(o));
         let dy = L::load(geo.dy.as_ptr().add(o));
         let r = L::load(geo.r.as_ptr().add(o));
@@ -782,10 +860,10 @@ unsafe fn laws<
 
         // Relative velocity and spins (only the laws that use them).
         let (dvx, dvy, om_i, om_j) = if V || F || B {
-            let dvx = L::sub(L::gather(p.vx, jj), L::gather(p.vx, ii));
-            let dvy = L::sub(L::gather(p.vy, jj), L::gather(p.vy, ii));
+            let dvx = L::sub(L::gather(p.vx, jj), ii.fetch(p.vx));
+            let dvy = L::sub(L::gather(p.vy, jj), ii.fetch(p.vy));
             let (om_i, om_j) = if F || B {
-                (L::gather(p.omega, ii), L::gather(p.omega, jj))
+                (ii.fetch(p.omega), L::gather(p.omega, jj))
             } else {
                 (k.zero, k.zero)
             };
@@ -937,8 +1015,16 @@ unsafe fn laws<
         } else {
             (tq, tq)
         };
-        let (on_j, on_i) = (out.on_j.as_mut_ptr().add(oo), out.on_i.as_mut_ptr().add(oo));
-        L::store_records(on_j.cast(), fxj, fyj, tj);
-        L::store_records(on_i.cast(), L::neg(fxj), L::neg(fyj), ti);
+        if F || B {
+            L::store_records(
+                out.rec.as_mut_ptr().add(oo).cast(),
+                fxj,
+                fyj,
+                tj,
+                L::neg(ti),
+            );
+        } else {
+            L::store_pairs(out.force.as_mut_ptr().add(oo).cast(), fxj, fyj);
+        }
     }
 }

@@ -62,6 +62,8 @@ pub const WIDTH: usize = 8;
 pub unsafe trait Lanes {
     type F: Copy;
     type I: Copy;
+    /// Window indices (see [`Lanes::window`]).
+    type W: Copy;
 
     unsafe fn splat(x: f64) -> Self::F;
     unsafe fn load(p: *const f64) -> Self::F;
@@ -75,6 +77,14 @@ pub unsafe trait Lanes {
     unsafe fn load_index_n(p: *const u32, n: usize) -> Self::I;
     /// `base[idx[l]]` in every lane.
     unsafe fn gather(base: *const f64, idx: Self::I) -> Self::F;
+    /// Indices relative to `origin`, for [`Lanes::window`]: `idx[l] − origin`
+    /// (only the low four bits are used there).
+    unsafe fn window_index(idx: Self::I, origin: u32) -> Self::W;
+    /// `base[w[l] mod 16]` in every lane, from the sixteen f64s at `base`,
+    /// all of which must be readable: what [`Lanes::gather`] gives at
+    /// `base − origin` for indices in `origin .. origin + 16`, with two loads
+    /// and a permute in place of eight loads.
+    unsafe fn window(base: *const f64, w: Self::W) -> Self::F;
 
     unsafe fn add(a: Self::F, b: Self::F) -> Self::F;
     unsafe fn sub(a: Self::F, b: Self::F) -> Self::F;
@@ -105,9 +115,11 @@ pub unsafe trait Lanes {
     /// elsewhere, into the first `n` bytes at `p`.
     unsafe fn store_bytes_n(p: *mut u8, a: u8, one: u8, b: u8, two: u8, n: usize);
 
-    /// Eight records of four, `(a[l], b[l], c[l], 0)` for lane l, at `p`
+    /// Eight records of four, `(a[l], b[l], c[l], d[l])` for lane l, at `p`
     /// (32 contiguous f64s): the pair forces for the sum into particles.
-    unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F);
+    unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F, d: Self::F);
+    /// Eight records of two, `(a[l], b[l])`, at `p` (16 contiguous f64s).
+    unsafe fn store_pairs(p: *mut f64, a: Self::F, b: Self::F);
 
     /// The lanes, for reductions done in a fixed order by the caller.
     unsafe fn to_array(v: Self::F) -> [f64; WIDTH];
@@ -148,6 +160,7 @@ macro_rules! maskwise {
 unsafe impl Lanes for Portable {
     type F = [f64; WIDTH];
     type I = [u32; WIDTH];
+    type W = [u32; WIDTH];
 
     #[inline(always)]
     unsafe fn splat(x: f64) -> Self::F {
@@ -194,6 +207,14 @@ unsafe impl Lanes for Portable {
             out[l] = unsafe { *base.add(idx[l] as usize) };
         }
         out
+    }
+    #[inline(always)]
+    unsafe fn window_index(idx: Self::I, origin: u32) -> Self::W {
+        idx.map(|i| i.wrapping_sub(origin))
+    }
+    #[inline(always)]
+    unsafe fn window(base: *const f64, w: Self::W) -> Self::F {
+        w.map(|k| unsafe { *base.add((k % 16) as usize) })
     }
     #[inline(always)]
     unsafe fn add(a: Self::F, b: Self::F) -> Self::F {
@@ -281,13 +302,22 @@ unsafe impl Lanes for Portable {
         }
     }
     #[inline(always)]
-    unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F) {
+    unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F, d: Self::F) {
         for l in 0..WIDTH {
             unsafe {
                 *p.add(4 * l) = a[l];
                 *p.add(4 * l + 1) = b[l];
                 *p.add(4 * l + 2) = c[l];
-                *p.add(4 * l + 3) = 0.0;
+                *p.add(4 * l + 3) = d[l];
+            }
+        }
+    }
+    #[inline(always)]
+    unsafe fn store_pairs(p: *mut f64, a: Self::F, b: Self::F) {
+        for l in 0..WIDTH {
+            unsafe {
+                *p.add(2 * l) = a[l];
+                *p.add(2 * l + 1) = b[l];
             }
         }
     }
@@ -321,6 +351,7 @@ mod avx512 {
     unsafe impl Lanes for Avx512 {
         type F = __m512d;
         type I = __m256i;
+        type W = __m512i;
 
         #[inline]
         #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
@@ -361,6 +392,18 @@ mod avx512 {
         #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
         unsafe fn gather(base: *const f64, idx: Self::I) -> Self::F {
             unsafe { _mm512_i32gather_pd::<8>(idx, base) }
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+        unsafe fn window_index(idx: Self::I, origin: u32) -> Self::W {
+            _mm512_cvtepu32_epi64(_mm256_sub_epi32(idx, _mm256_set1_epi32(origin as i32)))
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+        unsafe fn window(base: *const f64, w: Self::W) -> Self::F {
+            unsafe {
+                _mm512_permutex2var_pd(_mm512_loadu_pd(base), w, _mm512_loadu_pd(base.add(8)))
+            }
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
@@ -464,16 +507,15 @@ mod avx512 {
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
-        unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F) {
-            // Interleave (a, b) and (c, 0) by pairs of lanes, then the pairs
+        unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F, d: Self::F) {
+            // Interleave (a, b) and (c, d) by pairs of lanes, then the pairs
             // into records: eight two-source permutes, four 64-byte stores.
-            let z = _mm512_setzero_pd();
             let lo = _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0);
             let hi = _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4);
             let ab_lo = _mm512_permutex2var_pd(a, lo, b);
             let ab_hi = _mm512_permutex2var_pd(a, hi, b);
-            let cz_lo = _mm512_permutex2var_pd(c, lo, z);
-            let cz_hi = _mm512_permutex2var_pd(c, hi, z);
+            let cz_lo = _mm512_permutex2var_pd(c, lo, d);
+            let cz_hi = _mm512_permutex2var_pd(c, hi, d);
             let first = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0);
             let second = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);
             unsafe {
@@ -481,6 +523,17 @@ mod avx512 {
                 _mm512_storeu_pd(p.add(8), _mm512_permutex2var_pd(ab_lo, second, cz_lo));
                 _mm512_storeu_pd(p.add(16), _mm512_permutex2var_pd(ab_hi, first, cz_hi));
                 _mm512_storeu_pd(p.add(24), _mm512_permutex2var_pd(ab_hi, second, cz_hi));
+            }
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+        unsafe fn store_pairs(p: *mut f64, a: Self::F, b: Self::F) {
+            // Two two-source permutes, two 64-byte stores.
+            let lo = _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0);
+            let hi = _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4);
+            unsafe {
+                _mm512_storeu_pd(p, _mm512_permutex2var_pd(a, lo, b));
+                _mm512_storeu_pd(p.add(8), _mm512_permutex2var_pd(a, hi, b));
             }
         }
         #[inline]
