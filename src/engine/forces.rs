@@ -335,6 +335,8 @@ struct Consts<L: Lanes> {
     six: L::F,
     ham_a: L::F,
     ham_min: L::F,
+    /// D at d + δ₀.
+    ham_den_min: L::F,
     ham_cut: L::F,
     ham_shift: L::F,
     // Mindlin: c_m, μ, the slip displacement μ f_e/(c_m a) = 2μK_H/c_m · h (1 + c_H h).
@@ -436,6 +438,12 @@ unsafe fn kernel<
         six: s(6.0),
         ham_a: s(hm.constant),
         ham_min: s(hm.min_distance),
+        ham_den_min: s({
+            let rc = hm.min_distance;
+            let rc2 = rc * rc;
+            let g = rc2 - 1.0;
+            6.0 * rc2 * rc * g * g
+        }),
         ham_cut: s(hm.cutoff),
         ham_shift: s(hm.shift),
         c_m: s(ml.c_m),
@@ -577,10 +585,17 @@ unsafe fn kernel<
 #[inline(always)]
 unsafe fn hamaker<L: Lanes>(k: &Consts<L>, r: L::F) -> (L::F, L::F) {
     unsafe {
-        let rc = L::select(L::gt(r, k.ham_min), r, k.ham_min);
-        let rc2 = L::mul(rc, rc);
-        let g = L::sub(rc2, k.one);
-        let den = L::mul(L::mul(L::mul(L::mul(k.six, rc2), rc), g), g);
+        let apart = L::gt(r, k.ham_min);
+        // Closer than d + δ₀ (every touching pair) D is that of d + δ₀: the
+        // same operations on the same value, done once per step.
+        let den = if apart == 0 {
+            k.ham_den_min
+        } else {
+            let rc = L::select(apart, r, k.ham_min);
+            let rc2 = L::mul(rc, rc);
+            let g = L::sub(rc2, k.one);
+            L::mul(L::mul(L::mul(L::mul(k.six, rc2), rc), g), g)
+        };
         let q = L::div(k.one, L::mul(r, den));
         let fa = L::keep(
             L::lt(r, k.ham_cut),
