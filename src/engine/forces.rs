@@ -163,8 +163,23 @@ fn run<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool
     loads: &mut Loads,
 ) -> PairStats {
     match backend {
-        // SAFETY: sizes and indices were checked by `compute_on`.
+        // SAFETY: sizes and indices were checked by `compute_on`, and the
+        // FMA instance runs only on a CPU that has FMA.
         Backend::Portable => unsafe {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("fma") {
+                return kernel_portable_fma::<E, V, F, H, B>(
+                    c,
+                    dt,
+                    strain_rate,
+                    side,
+                    kin,
+                    pairs,
+                    loads,
+                );
+            }
+            // Without FMA in hardware `mul_add` is a correctly rounded
+            // library call: the same bits, slowly.
             kernel::<Portable, E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads)
         },
         #[cfg(target_arch = "x86_64")]
@@ -177,26 +192,40 @@ fn run<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn kernel_avx512<
-    const E: bool,
-    const V: bool,
-    const F: bool,
-    const H: bool,
-    const B: bool,
->(
-    c: &Coefficients,
-    dt: f64,
-    strain_rate: f64,
-    side: f64,
-    kin: &Kinematics,
-    pairs: &mut PairList,
-    loads: &mut Loads,
-) -> PairStats {
-    unsafe { kernel::<lanes::Avx512, E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads) }
+/// A kernel instance compiled with the given CPU features (x86-64 only).
+macro_rules! kernel_with {
+    ($(#[$doc:meta])* $name:ident, $lanes:ty, $features:literal) => {
+        $(#[$doc])*
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn $name<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool>(
+            c: &Coefficients,
+            dt: f64,
+            strain_rate: f64,
+            side: f64,
+            kin: &Kinematics,
+            pairs: &mut PairList,
+            loads: &mut Loads,
+        ) -> PairStats {
+            unsafe { kernel::<$lanes, E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads) }
+        }
+    };
 }
+
+kernel_with!(
+    /// The AVX-512 lanes.
+    kernel_avx512,
+    lanes::Avx512,
+    "avx512f,avx512vl,avx512bw,avx512dq"
+);
+kernel_with!(
+    /// The portable lanes with the CPU's fused multiply-add (every x86-64
+    /// since 2013), which the kernel's `a b + c` need to be fast off AVX-512.
+    kernel_portable_fma,
+    Portable,
+    "fma"
+);
 
 /// The pipeline's ring: two chunks of eight pairs, the one whose laws run and
 /// the next one, whose geometry is under way.
@@ -321,6 +350,7 @@ struct Consts<L: Lanes> {
     zero: L::F,
     one: L::F,
     half: L::F,
+    neg_half: L::F,
     side: L::F,
     cutoff2: L::F,
     strain_rate: L::F,
@@ -426,6 +456,7 @@ unsafe fn kernel<
         zero: s(0.0),
         one: s(1.0),
         half: s(0.5),
+        neg_half: s(-0.5),
         side: s(side),
         cutoff2: s(c.cutoff * c.cutoff),
         strain_rate: s(strain_rate),
@@ -599,7 +630,7 @@ unsafe fn hamaker<L: Lanes>(k: &Consts<L>, r: L::F) -> (L::F, L::F) {
         let q = L::div(k.one, L::mul(r, den));
         let fa = L::keep(
             L::lt(r, k.ham_cut),
-            L::sub(L::mul(L::mul(k.ham_a, r), q), k.ham_shift),
+            L::fms(L::mul(k.ham_a, r), q, k.ham_shift),
         );
         (L::mul(den, q), fa)
     }
@@ -656,15 +687,17 @@ unsafe fn separation<L: Lanes, const FULL: bool>(
                 L::load_n(ptr, n)
             }
         };
-        let dx = L::add(
+        let dx = L::fma(
+            ld(kx.add(q0)),
+            k.side,
             L::sub(L::gather(p.x, jj), ii.fetch(p.x)),
-            L::mul(ld(kx.add(q0)), k.side),
         );
-        let dy = L::add(
+        let dy = L::fma(
+            ld(ky.add(q0)),
+            k.side,
             L::sub(L::gather(p.y, jj), ii.fetch(p.y)),
-            L::mul(ld(ky.add(q0)), k.side),
         );
-        (dx, dy, L::add(L::mul(dx, dx), L::mul(dy, dy)))
+        (dx, dy, L::fma(dx, dx, L::mul(dy, dy)))
     }
 }
 
@@ -692,10 +725,10 @@ unsafe fn attraction<L: Lanes, const FULL: bool>(
         let f_normal = L::sub(k.zero, fa);
         let fxj = L::keep(in_range, L::mul(f_normal, L::mul(dx, inv_r)));
         let fyj = L::keep(in_range, L::mul(f_normal, L::mul(dy, inv_r)));
-        acc.vxx = L::add(acc.vxx, L::mul(fxj, dx));
-        acc.vxy = L::add(acc.vxy, L::mul(fxj, dy));
-        acc.vyx = L::add(acc.vyx, L::mul(fyj, dx));
-        acc.vyy = L::add(acc.vyy, L::mul(fyj, dy));
+        acc.vxx = L::fma(fxj, dx, acc.vxx);
+        acc.vxy = L::fma(fxj, dy, acc.vxy);
+        acc.vyx = L::fma(fyj, dx, acc.vyx);
+        acc.vyy = L::fma(fyj, dy, acc.vyy);
         L::store_pairs(out.force.as_mut_ptr().add(o).cast(), fxj, fyj);
     }
 }
@@ -888,10 +921,7 @@ unsafe fn laws<
         };
         // Approach rate ḣ = −Δv·n + ε̇ r (the affine part of the compression included).
         let h_rate = if V {
-            L::add(
-                L::neg(L::add(L::mul(dvx, nx), L::mul(dvy, ny))),
-                L::mul(k.strain_rate, r),
-            )
+            L::fms(k.strain_rate, r, L::fma(dvx, nx, L::mul(dvy, ny)))
         } else {
             k.zero
         };
@@ -901,17 +931,14 @@ unsafe fn laws<
         let f_elastic = if E {
             L::keep(
                 touching,
-                L::mul(
-                    L::mul(L::mul(k.k_h, h), sqrt_h),
-                    L::add(k.one, L::mul(k.c_h, h)),
-                ),
+                L::mul(L::mul(L::mul(k.k_h, h), sqrt_h), L::fma(k.c_h, h, k.one)),
             )
         } else {
             k.zero
         };
         let mut f_normal = f_elastic;
         if E && V {
-            let stiffness = L::mul(L::mul(k.k_h, sqrt_h), L::add(k.c15, L::mul(k.c_h25, h)));
+            let stiffness = L::mul(L::mul(k.k_h, sqrt_h), L::fma(k.c_h25, h, k.c15));
             f_normal = L::add(
                 f_normal,
                 L::keep(touching, L::mul(L::mul(k.visc, stiffness), h_rate)),
@@ -937,9 +964,10 @@ unsafe fn laws<
         // Tangential force, linearised Mindlin with the Coulomb cut (bonds do not slide).
         let mut f_t = k.zero;
         if F {
-            let xi_rate = L::sub(
-                L::add(L::mul(L::neg(dvx), ny), L::mul(dvy, nx)),
-                L::mul(k.half, L::add(om_i, om_j)),
+            let xi_rate = L::fma(
+                k.neg_half,
+                L::add(om_i, om_j),
+                L::fms(dvy, nx, L::mul(dvx, ny)),
             );
             let arm = if B { L::select(bonded, a_e, a) } else { a };
             let stiffness = L::mul(k.c_m, arm);
@@ -947,17 +975,17 @@ unsafe fn laws<
             if B {
                 limit = L::select(bonded, k.inf, limit);
             }
-            let xi_new = L::add(ld(p.xi.add(q0)), L::mul(xi_rate, k.dt));
+            let xi_new = L::fma(xi_rate, k.dt, ld(p.xi.add(q0)));
             let elastic = L::mul(stiffness, xi_new);
             let slide = L::gt(L::abs(elastic), limit);
             // Cut back to |c_m a ξ| = μ f_e: ξ = μ f_e/(c_m a), in closed form.
             let cut = if E {
-                L::mul(L::mul(k.slip, h), L::add(k.one, L::mul(k.c_h, h)))
+                L::mul(L::mul(k.slip, h), L::fma(k.c_h, h, k.one))
             } else {
                 k.zero
             };
             let stick = if V {
-                L::add(elastic, L::mul(L::mul(stiffness, k.visc), xi_rate))
+                L::fma(L::mul(stiffness, k.visc), xi_rate, elastic)
             } else {
                 elastic
             };
@@ -969,8 +997,8 @@ unsafe fn laws<
         // Force on j: f_n n − f_t t (t = (−n_y, n_x)); the opposite on i.
         let (fxj, fyj) = if F {
             (
-                L::keep(in_range, L::add(L::mul(f_normal, nx), L::mul(f_t, ny))),
-                L::keep(in_range, L::sub(L::mul(f_normal, ny), L::mul(f_t, nx))),
+                L::keep(in_range, L::fma(f_normal, nx, L::mul(f_t, ny))),
+                L::keep(in_range, L::fms(f_normal, ny, L::mul(f_t, nx))),
             )
         } else {
             (
@@ -978,10 +1006,10 @@ unsafe fn laws<
                 L::keep(in_range, L::mul(f_normal, ny)),
             )
         };
-        acc.vxx = L::add(acc.vxx, L::mul(fxj, dx));
-        acc.vxy = L::add(acc.vxy, L::mul(fxj, dy));
-        acc.vyx = L::add(acc.vyx, L::mul(fyj, dx));
-        acc.vyy = L::add(acc.vyy, L::mul(fyj, dy));
+        acc.vxx = L::fma(fxj, dx, acc.vxx);
+        acc.vxy = L::fma(fxj, dy, acc.vxy);
+        acc.vyx = L::fma(fyj, dx, acc.vyx);
+        acc.vyy = L::fma(fyj, dy, acc.vyy);
 
         // Torques d/2 f_t on both; a bond's flexural moment M = k_r θ_r (+ partner),
         // −M on j and +M on i; the bond breaks when its neck stress exceeds σ_b.

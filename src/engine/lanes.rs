@@ -3,8 +3,9 @@
 //!
 //! Every operation here is either exact (loads, stores, gathers, selects,
 //! sign-bit operations, comparisons) or a single correctly rounded IEEE 754
-//! operation (+, −, ×, ÷, √), and nothing is fused: a lane computes the same
-//! bits whichever implementation runs it. `max` is defined as `a > b ? a : b`
+//! operation (+, −, ×, ÷, √, and the fused a b ± c, which the portable
+//! lanes compute with `f64::mul_add`): a lane computes the same bits
+//! whichever implementation runs it. `max` is defined as `a > b ? a : b`
 //! (the semantics of `vmaxpd`), and the portable version does exactly that.
 //!
 //! A kernel is written once against [`Lanes`] and instantiated for each
@@ -90,6 +91,10 @@ pub unsafe trait Lanes {
     unsafe fn sub(a: Self::F, b: Self::F) -> Self::F;
     unsafe fn mul(a: Self::F, b: Self::F) -> Self::F;
     unsafe fn div(a: Self::F, b: Self::F) -> Self::F;
+    /// a b + c, rounded once.
+    unsafe fn fma(a: Self::F, b: Self::F, c: Self::F) -> Self::F;
+    /// a b − c, rounded once.
+    unsafe fn fms(a: Self::F, b: Self::F, c: Self::F) -> Self::F;
     unsafe fn sqrt(a: Self::F) -> Self::F;
     /// `a > b ? a : b`.
     unsafe fn max(a: Self::F, b: Self::F) -> Self::F;
@@ -215,6 +220,14 @@ unsafe impl Lanes for Portable {
     #[inline(always)]
     unsafe fn window(base: *const f64, w: Self::W) -> Self::F {
         w.map(|k| unsafe { *base.add((k % 16) as usize) })
+    }
+    #[inline(always)]
+    unsafe fn fma(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+        lanewise!(|a, b, c| a.mul_add(b, c))
+    }
+    #[inline(always)]
+    unsafe fn fms(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+        lanewise!(|a, b, c| a.mul_add(b, -c))
     }
     #[inline(always)]
     unsafe fn add(a: Self::F, b: Self::F) -> Self::F {
@@ -409,6 +422,16 @@ mod avx512 {
         #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
         unsafe fn add(a: Self::F, b: Self::F) -> Self::F {
             _mm512_add_pd(a, b)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+        unsafe fn fma(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+            _mm512_fmadd_pd(a, b, c)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+        unsafe fn fms(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+            _mm512_fmsub_pd(a, b, c)
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]

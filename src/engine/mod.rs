@@ -33,7 +33,10 @@ pub use sim::{PhasePlan, RunStatus, Simulation, State, Structure};
 ///   in closed form, 2μK_H/c_m · h(1 + c_H h), and the bond's neck stress
 ///   compared with σ_b multiplied through by π a_e³ (no divisions). Same
 ///   laws, different rounding in the last bits.
-pub const MODEL_VERSION: u32 = 2;
+/// - 3: fused multiply-adds in the pair kernel (one rounding for each
+///   `a b + c`: separations, r², the approach and slip rates, the history
+///   update, the force components, the virial). Same laws, rounding.
+pub const MODEL_VERSION: u32 = 3;
 
 /// Why a job stopped.
 #[derive(Debug, thiserror::Error)]
