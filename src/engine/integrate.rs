@@ -192,7 +192,7 @@ pub fn kick_sum(
         // SAFETY: the backend is only ever Avx512 on a CPU that has it.
         Backend::Avx512 => unsafe { kick_sum_avx512(vx, vy, omega, fx, fy, torque, kick) },
         // SAFETY: the portable lanes need no CPU feature.
-        _ => unsafe { kick_sum_body::<Portable>(vx, vy, omega, fx, fy, torque, Some(kick)) },
+        _ => unsafe { kick_sum_body::<Portable>(vx, vy, omega, fx, fy, torque, kick) },
     }
 }
 
@@ -207,18 +207,32 @@ unsafe fn kick_sum_avx512(
     torque: &[f64],
     kick: Kick,
 ) -> KineticSums {
-    unsafe { kick_sum_body::<Avx512>(vx, vy, omega, fx, fy, torque, Some(kick)) }
+    unsafe { kick_sum_body::<Avx512>(vx, vy, omega, fx, fy, torque, kick) }
 }
 
-/// The kinetic sums of the current velocities (the same sums as [`kick_sum`]).
+/// The kinetic sums of the current velocities: the same sums as
+/// [`kick_sum`], in the same order (particle k in partial sum k mod 8 for
+/// the whole chunks of eight, the N mod 8 last ones in sum 0).
 pub fn kinetic_sums(vx: &[f64], vy: &[f64], omega: &[f64]) -> KineticSums {
-    let (mut u, mut v, mut w) = (vx.to_vec(), vy.to_vec(), omega.to_vec());
-    // SAFETY: the portable lanes need no CPU feature; without a kick nothing
-    // is changed and the forces are not read.
-    unsafe { kick_sum_body::<Portable>(&mut u, &mut v, &mut w, &[], &[], &[], None) }
+    let n = vx.len();
+    let (vx, vy, omega) = (&vx[..n], &vy[..n], &omega[..n]);
+    let whole = n - n % WIDTH;
+    let (mut u2, mut uv, mut v2, mut w2) = ([0.0; WIDTH], [0.0; WIDTH], [0.0; WIDTH], [0.0; WIDTH]);
+    for k in 0..n {
+        let l = if k < whole { k % WIDTH } else { 0 };
+        let (u, v, w) = (vx[k], vy[k], omega[k]);
+        u2[l] += u * u;
+        uv[l] += u * v;
+        v2[l] += v * v;
+        w2[l] += w * w;
+    }
+    KineticSums {
+        translation: [sum8(u2), sum8(uv), sum8(v2)],
+        rotation: sum8(w2),
+    }
 }
 
-/// The second half kick (if any) and the kinetic sums in one pass, eight
+/// The second half kick and the kinetic sums in one pass, eight
 /// particles at a time: lane l sums the particles k ≡ l (mod 8) of the whole
 /// chunks, lane 0 then the N mod 8 last ones, and the lanes are added in
 /// [`sum8`]'s fixed order.
@@ -230,7 +244,7 @@ unsafe fn kick_sum_body<L: Lanes>(
     fx: &[f64],
     fy: &[f64],
     torque: &[f64],
-    kick: Option<Kick>,
+    kick: Kick,
 ) -> KineticSums {
     let n = vx.len();
     let (vx, vy, omega) = (&mut vx[..n], &mut vy[..n], &mut omega[..n]);
@@ -239,26 +253,23 @@ unsafe fn kick_sum_body<L: Lanes>(
     unsafe {
         let zero = L::splat(0.0);
         let (mut su2, mut suv, mut sv2, mut sw2) = (zero, zero, zero, zero);
-        let (fx, fy, torque) = match kick {
-            Some(_) => (&fx[..n], &fy[..n], &torque[..n]),
-            None => (&[][..], &[][..], &[][..]),
-        };
+        let (fx, fy, torque) = (&fx[..n], &fy[..n], &torque[..n]);
+        let (half, half_rot) = (L::splat(kick.half), L::splat(kick.half_rot));
         for k in (0..whole).step_by(WIDTH) {
             let (pu, pv, pw) = (
                 vx.as_mut_ptr().add(k),
                 vy.as_mut_ptr().add(k),
                 omega.as_mut_ptr().add(k),
             );
-            let (mut u, mut v, mut w) = (L::load(pu), L::load(pv), L::load(pw));
-            if let Some(kick) = kick {
-                let (half, half_rot) = (L::splat(kick.half), L::splat(kick.half_rot));
-                u = L::add(u, L::mul(half, L::load(fx.as_ptr().add(k))));
-                v = L::add(v, L::mul(half, L::load(fy.as_ptr().add(k))));
-                w = L::add(w, L::mul(half_rot, L::load(torque.as_ptr().add(k))));
-                L::store(pu, u);
-                L::store(pv, v);
-                L::store(pw, w);
-            }
+            let u = L::add(L::load(pu), L::mul(half, L::load(fx.as_ptr().add(k))));
+            let v = L::add(L::load(pv), L::mul(half, L::load(fy.as_ptr().add(k))));
+            let w = L::add(
+                L::load(pw),
+                L::mul(half_rot, L::load(torque.as_ptr().add(k))),
+            );
+            L::store(pu, u);
+            L::store(pv, v);
+            L::store(pw, w);
             su2 = L::add(su2, L::mul(u, u));
             suv = L::add(suv, L::mul(u, v));
             sv2 = L::add(sv2, L::mul(v, v));
@@ -271,11 +282,9 @@ unsafe fn kick_sum_body<L: Lanes>(
             L::to_array(sw2),
         );
         for k in whole..n {
-            if let Some(kick) = kick {
-                vx[k] += kick.half * fx[k];
-                vy[k] += kick.half * fy[k];
-                omega[k] += kick.half_rot * torque[k];
-            }
+            vx[k] += kick.half * fx[k];
+            vy[k] += kick.half * fy[k];
+            omega[k] += kick.half_rot * torque[k];
             let (u, v, w) = (vx[k], vy[k], omega[k]);
             u2[0] += u * u;
             uv[0] += u * v;
