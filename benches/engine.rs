@@ -14,7 +14,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sweep::engine::contact::Coefficients;
-use sweep::engine::forces::{compute_on, Kinematics, Loads};
+use sweep::engine::forces::{compute_on, Loads};
 use sweep::engine::lanes::Backend;
 use sweep::engine::params::Laws;
 use sweep::engine::{JobParams, Phase, Simulation, Structure};
@@ -136,13 +136,7 @@ fn bench_kernel(
     let n = st.x.len();
     let mut pairs = st.pairs.clone();
     let (mut fx, mut fy, mut tq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let kin = Kinematics {
-        x: &st.x,
-        y: &st.y,
-        vx: &st.vx,
-        vy: &st.vy,
-        omega: &st.omega,
-    };
+    let kin = st.kinematics();
     group.bench_function(name, |b| {
         b.iter(|| {
             let mut loads = Loads {

@@ -8,7 +8,7 @@ mod common;
 
 use common::{same_samples, short_job};
 use sweep::engine::contact::Coefficients;
-use sweep::engine::forces::{compute_on, Kinematics, Loads};
+use sweep::engine::forces::{compute_on, Loads};
 use sweep::engine::lanes::Backend;
 use sweep::engine::neighbor::PairList;
 use sweep::engine::params::Laws;
@@ -105,13 +105,7 @@ fn forces_do_not_depend_on_how_the_kernel_reads_the_list() {
     assert!(st.pairs.len() > 300 && st.pairs.far.len() > 100);
     let c = Coefficients::new(&job.model);
     let n = st.x.len();
-    let kin = Kinematics {
-        x: &st.x,
-        y: &st.y,
-        vx: &st.vx,
-        vy: &st.vy,
-        omega: &st.omega,
-    };
+    let kin = st.kinematics();
     for b in Backend::available() {
         let eval = |mut pairs: PairList| {
             let (mut fx, mut fy, mut tq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);

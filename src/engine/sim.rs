@@ -181,6 +181,19 @@ pub struct RunStatus {
     pub phase_ended: bool,
 }
 
+impl State {
+    /// The pair kernel's read-only view of the particles.
+    pub fn kinematics(&self) -> Kinematics<'_> {
+        Kinematics {
+            x: &self.x,
+            y: &self.y,
+            vx: &self.vx,
+            vy: &self.vy,
+            omega: &self.omega,
+        }
+    }
+}
+
 /// One job of the protocol: parameters, coefficients, state and scratch.
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -707,13 +720,7 @@ impl Simulation {
             self.dt,
             0.0,
             st.side,
-            &Kinematics {
-                x: &st.x,
-                y: &st.y,
-                vx: &st.vx,
-                vy: &st.vy,
-                omega: &st.omega,
-            },
+            &st.kinematics(),
             &mut pairs,
             &mut Loads {
                 fx: &mut fx,
