@@ -49,14 +49,20 @@ fn whole_trajectories_are_bit_identical_on_every_backend() {
     }
 }
 
-#[test]
-fn forces_of_a_dense_packing_are_bit_identical_on_every_backend() {
-    let mut job = short_job(300, 3);
+/// 300 particles compressed to 0.9 with every law on, relaxed briefly.
+fn dense_packing(seed: u64) -> (sweep::engine::JobParams, Simulation) {
+    let mut job = short_job(300, seed);
     job.protocol.target_density = 0.9;
     job.protocol.post_relax_ns = 0.01;
     let mut sim = Simulation::new(&job).unwrap();
     let mut samples = Vec::new();
     sim.run_to_end(&mut samples).unwrap();
+    (job, sim)
+}
+
+#[test]
+fn forces_of_a_dense_packing_are_bit_identical_on_every_backend() {
+    let (_, mut sim) = dense_packing(3);
     let (fx, fy, tq) = sim.forces_with(false);
     assert!(fx.iter().any(|&f| f != 0.0));
     for b in Backend::available() {
@@ -93,12 +99,7 @@ fn forces_do_not_depend_on_how_the_kernel_reads_the_list() {
     // A dense packing with every law on; its list runs in ascending i, so
     // most chunks read i as windows. Reversed, every chunk gathers, and the
     // pairs are summed in the opposite order: the same forces to rounding.
-    let mut job = short_job(300, 5);
-    job.protocol.target_density = 0.9;
-    job.protocol.post_relax_ns = 0.01;
-    let mut sim = Simulation::new(&job).unwrap();
-    let mut samples = Vec::new();
-    sim.run_to_end(&mut samples).unwrap();
+    let (job, sim) = dense_packing(5);
     let st = sim.state();
     assert!(st.pairs.i.windows(2).all(|w| w[0] <= w[1]));
     assert!(st.pairs.far.i.windows(2).all(|w| w[0] <= w[1]));

@@ -362,7 +362,6 @@ struct Consts<L: Lanes> {
     c15: L::F,
     visc: L::F,
     // Hamaker.
-    six: L::F,
     ham_a: L::F,
     ham_min: L::F,
     /// D at d + δ₀.
@@ -466,15 +465,9 @@ unsafe fn kernel<
         c_h25: s(2.5 * hz.c_h),
         c15: s(1.5),
         visc: s(visc),
-        six: s(6.0),
         ham_a: s(hm.constant),
         ham_min: s(hm.min_distance),
-        ham_den_min: s({
-            let rc = hm.min_distance;
-            let rc2 = rc * rc;
-            let g = rc2 - 1.0;
-            6.0 * rc2 * rc * g * g
-        }),
+        ham_den_min: unsafe { hamaker_denominator::<L>(s(hm.min_distance)) },
         ham_cut: s(hm.cutoff),
         ham_shift: s(hm.shift),
         c_m: s(ml.c_m),
@@ -622,10 +615,7 @@ unsafe fn hamaker<L: Lanes>(k: &Consts<L>, r: L::F) -> (L::F, L::F) {
         let den = if apart == 0 {
             k.ham_den_min
         } else {
-            let rc = L::select(apart, r, k.ham_min);
-            let rc2 = L::mul(rc, rc);
-            let g = L::sub(rc2, k.one);
-            L::mul(L::mul(L::mul(L::mul(k.six, rc2), rc), g), g)
+            hamaker_denominator::<L>(L::select(apart, r, k.ham_min))
         };
         let q = L::div(k.one, L::mul(r, den));
         let fa = L::keep(
@@ -633,6 +623,17 @@ unsafe fn hamaker<L: Lanes>(k: &Consts<L>, r: L::F) -> (L::F, L::F) {
             L::fms(L::mul(k.ham_a, r), q, k.ham_shift),
         );
         (L::mul(den, q), fa)
+    }
+}
+
+/// D = 6 r_c³ (r_c² − 1)² (the one sequence of operations for every lane
+/// and for the constant at d + δ₀, so that the two agree bit for bit).
+#[inline(always)]
+unsafe fn hamaker_denominator<L: Lanes>(rc: L::F) -> L::F {
+    unsafe {
+        let rc2 = L::mul(rc, rc);
+        let g = L::sub(rc2, L::splat(1.0));
+        L::mul(L::mul(L::mul(L::mul(L::splat(6.0), rc2), rc), g), g)
     }
 }
 

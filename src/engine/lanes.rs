@@ -361,6 +361,18 @@ mod avx512 {
         }
     }
 
+    /// (a₀, b₀, …, a₃, b₃) and (a₄, b₄, …, a₇, b₇): two two-source permutes.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+    fn interleave(a: __m512d, b: __m512d) -> (__m512d, __m512d) {
+        let lo = _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0);
+        let hi = _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4);
+        (
+            _mm512_permutex2var_pd(a, lo, b),
+            _mm512_permutex2var_pd(a, hi, b),
+        )
+    }
+
     unsafe impl Lanes for Avx512 {
         type F = __m512d;
         type I = __m256i;
@@ -533,30 +545,25 @@ mod avx512 {
         unsafe fn store_records(p: *mut f64, a: Self::F, b: Self::F, c: Self::F, d: Self::F) {
             // Interleave (a, b) and (c, d) by pairs of lanes, then the pairs
             // into records: eight two-source permutes, four 64-byte stores.
-            let lo = _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0);
-            let hi = _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4);
-            let ab_lo = _mm512_permutex2var_pd(a, lo, b);
-            let ab_hi = _mm512_permutex2var_pd(a, hi, b);
-            let cz_lo = _mm512_permutex2var_pd(c, lo, d);
-            let cz_hi = _mm512_permutex2var_pd(c, hi, d);
+            let (ab_lo, ab_hi) = interleave(a, b);
+            let (cd_lo, cd_hi) = interleave(c, d);
             let first = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0);
             let second = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);
             unsafe {
-                _mm512_storeu_pd(p, _mm512_permutex2var_pd(ab_lo, first, cz_lo));
-                _mm512_storeu_pd(p.add(8), _mm512_permutex2var_pd(ab_lo, second, cz_lo));
-                _mm512_storeu_pd(p.add(16), _mm512_permutex2var_pd(ab_hi, first, cz_hi));
-                _mm512_storeu_pd(p.add(24), _mm512_permutex2var_pd(ab_hi, second, cz_hi));
+                _mm512_storeu_pd(p, _mm512_permutex2var_pd(ab_lo, first, cd_lo));
+                _mm512_storeu_pd(p.add(8), _mm512_permutex2var_pd(ab_lo, second, cd_lo));
+                _mm512_storeu_pd(p.add(16), _mm512_permutex2var_pd(ab_hi, first, cd_hi));
+                _mm512_storeu_pd(p.add(24), _mm512_permutex2var_pd(ab_hi, second, cd_hi));
             }
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
         unsafe fn store_pairs(p: *mut f64, a: Self::F, b: Self::F) {
             // Two two-source permutes, two 64-byte stores.
-            let lo = _mm512_set_epi64(11, 3, 10, 2, 9, 1, 8, 0);
-            let hi = _mm512_set_epi64(15, 7, 14, 6, 13, 5, 12, 4);
+            let (lo, hi) = interleave(a, b);
             unsafe {
-                _mm512_storeu_pd(p, _mm512_permutex2var_pd(a, lo, b));
-                _mm512_storeu_pd(p.add(8), _mm512_permutex2var_pd(a, hi, b));
+                _mm512_storeu_pd(p, lo);
+                _mm512_storeu_pd(p.add(8), hi);
             }
         }
         #[inline]
