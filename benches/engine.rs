@@ -7,7 +7,15 @@
 //!   turn, and the full model, so that each law's cost is a difference;
 //! - `off/…`: the kernel with a law switched on with a zero coefficient (it
 //!   computes, with no effect) against the same law switched off (compiled out);
-//! - `kernel/…`: the full model's kernel on the portable lanes and on AVX-512.
+//! - `kernel/…`: the full model's kernel on the portable lanes and on AVX-512;
+//! - `v1/…`: the v1 job's own state after 20,000 steps of post-relaxation
+//!   (density 0.95, where a v1 job spends three quarters of its steps): a
+//!   whole step, the kernel, and the kernel without its far pairs (the
+//!   difference is what the far pairs' attraction costs);
+//! - `cpu/…` (x86-64 with AVX-512): what this CPU gives, for a roofline: the
+//!   clock (a chain of dependent integer multiplies, 3 cycles each, so that
+//!   GHz = 3 / ns) and the throughput of the eight-lane square root, division
+//!   and fused multiply-add the kernel is built of.
 //!
 //! Throughput is reported in particle-steps: ns per particle-step =
 //! 1000 / (Melem/s), or the time per iteration divided by 1000.
@@ -16,6 +24,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use sweep::engine::contact::Coefficients;
 use sweep::engine::forces::{compute_on, Loads};
 use sweep::engine::lanes::Backend;
+use sweep::engine::neighbor::{FarPairs, PairList};
+use sweep::engine::params::study_rate;
 use sweep::engine::params::Laws;
 use sweep::engine::{JobParams, Phase, Simulation, Structure};
 
@@ -131,10 +141,21 @@ fn bench_kernel(
     job: &JobParams,
     backend: Backend,
 ) {
+    bench_kernel_on(group, name, sim, sim.state().pairs.clone(), job, backend);
+}
+
+/// [`bench_kernel`] on the given pair list over `sim`'s particles.
+fn bench_kernel_on(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    sim: &Simulation,
+    mut pairs: PairList,
+    job: &JobParams,
+    backend: Backend,
+) {
     let st = sim.state();
     let c = Coefficients::new(&job.model);
     let n = st.x.len();
-    let mut pairs = st.pairs.clone();
     let (mut fx, mut fy, mut tq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let kin = st.kinematics();
     group.bench_function(name, |b| {
@@ -197,5 +218,109 @@ fn backends(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, steps, per_law, off_costs_nothing, backends);
+fn v1_job(c: &mut Criterion) {
+    let mut job = JobParams::study(study_rate("v1").expect("v1 is a study rate"), 1);
+    job.particles = N;
+    let mut sim = Simulation::new(&job).unwrap();
+    let mut samples = Vec::new();
+    while sim.phase() != Phase::PostRelax {
+        sim.run(10_000, &mut samples).unwrap();
+        samples.clear();
+    }
+    sim.run(20_000, &mut samples).unwrap();
+    let mut group = configure(c, "v1");
+    bench_kernel(&mut group, "kernel", &sim, &job, Backend::detect());
+    let mut near_only = sim.state().pairs.clone();
+    near_only.far = FarPairs::default();
+    bench_kernel_on(
+        &mut group,
+        "kernel-no-far",
+        &sim,
+        near_only,
+        &job,
+        Backend::detect(),
+    );
+    bench_scene(&mut group, "step", 0.95, sim);
+    group.finish();
+}
+
+#[cfg(target_arch = "x86_64")]
+fn cpu(c: &mut Criterion) {
+    use std::hint::black_box;
+    const REPS: u64 = 1 << 16;
+    let mut group = c.benchmark_group("cpu");
+    group.sample_size(20);
+    group.measurement_time(std::time::Duration::from_secs(2));
+    // One element is one instruction: ns per instruction = 1000 / (Melem/s).
+    group.throughput(Throughput::Elements(REPS));
+    group.bench_function("imul-chain", |b| {
+        b.iter(|| {
+            let mut v = black_box(3u64);
+            for _ in 0..REPS / 8 {
+                // SAFETY: register arithmetic only.
+                unsafe {
+                    std::arch::asm!(
+                        "imul {v}, {v}", "imul {v}, {v}", "imul {v}, {v}", "imul {v}, {v}",
+                        "imul {v}, {v}", "imul {v}, {v}", "imul {v}, {v}", "imul {v}, {v}",
+                        v = inout(reg) v,
+                        options(pure, nomem, nostack)
+                    )
+                };
+            }
+            v
+        })
+    });
+    if Backend::detect() == Backend::Avx512 {
+        for op in ["sqrt-zmm", "div-zmm", "fma-zmm"] {
+            group.bench_function(op, |b| {
+                // SAFETY: the CPU has AVX-512 (checked above).
+                b.iter(|| unsafe { zmm_throughput(op, REPS) })
+            });
+        }
+    }
+    group.finish();
+}
+
+/// `reps` square roots, divisions or fused multiply-adds of eight lanes, in
+/// sixteen independent chains (enough to cover their latency), so that the time
+/// is the instruction's throughput.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn zmm_throughput(op: &str, reps: u64) -> f64 {
+    use std::arch::x86_64::*;
+    use std::hint::black_box;
+    let mut a = [_mm512_set1_pd(black_box(1.0)); 16];
+    let (one, eps) = (_mm512_set1_pd(1.0000001), _mm512_set1_pd(black_box(1e-9)));
+    macro_rules! chains {
+        ($v:ident => $e:expr) => {
+            for _ in 0..reps / 128 {
+                for _ in 0..8 {
+                    for $v in &mut a {
+                        *$v = $e;
+                    }
+                }
+                a = black_box(a);
+            }
+        };
+    }
+    match op {
+        "sqrt-zmm" => chains!(v => _mm512_sqrt_pd(*v)),
+        "div-zmm" => chains!(v => _mm512_div_pd(one, *v)),
+        _ => chains!(v => _mm512_fmadd_pd(*v, one, eps)),
+    }
+    a.iter().map(|&v| _mm512_reduce_add_pd(v)).sum()
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn cpu(_: &mut Criterion) {}
+
+criterion_group!(
+    benches,
+    steps,
+    per_law,
+    off_costs_nothing,
+    backends,
+    v1_job,
+    cpu
+);
 criterion_main!(benches);
