@@ -25,8 +25,7 @@ use sweep::engine::contact::Coefficients;
 use sweep::engine::forces::{compute_on, Loads};
 use sweep::engine::lanes::Backend;
 use sweep::engine::neighbor::{FarPairs, PairList};
-use sweep::engine::params::study_rate;
-use sweep::engine::params::Laws;
+use sweep::engine::params::{study_rate, Laws};
 use sweep::engine::{JobParams, Phase, Simulation, Structure};
 
 const N: usize = 1000;
@@ -283,13 +282,19 @@ fn cpu(c: &mut Criterion) {
 
 /// `reps` square roots, divisions or fused multiply-adds of eight lanes, in
 /// sixteen independent chains (enough to cover their latency), so that the time
-/// is the instruction's throughput.
+/// is the instruction's throughput. The operands stay away from 1 and other
+/// values a divider might short-cut: √v · 1.3 tends to 1.69, 1.7/v
+/// alternates between v and 1.7/v.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn zmm_throughput(op: &str, reps: u64) -> f64 {
     use std::arch::x86_64::*;
     use std::hint::black_box;
-    let mut a = [_mm512_set1_pd(black_box(1.0)); 16];
+    let mut a = [_mm512_setzero_pd(); 16];
+    for (k, v) in a.iter_mut().enumerate() {
+        *v = _mm512_set1_pd(black_box(1.1 + 0.05 * k as f64));
+    }
+    let (scale, over) = (_mm512_set1_pd(1.3), _mm512_set1_pd(1.7));
     let (one, eps) = (_mm512_set1_pd(1.0000001), _mm512_set1_pd(black_box(1e-9)));
     macro_rules! chains {
         ($v:ident => $e:expr) => {
@@ -304,8 +309,8 @@ unsafe fn zmm_throughput(op: &str, reps: u64) -> f64 {
         };
     }
     match op {
-        "sqrt-zmm" => chains!(v => _mm512_sqrt_pd(*v)),
-        "div-zmm" => chains!(v => _mm512_div_pd(one, *v)),
+        "sqrt-zmm" => chains!(v => _mm512_mul_pd(_mm512_sqrt_pd(*v), scale)),
+        "div-zmm" => chains!(v => _mm512_div_pd(over, *v)),
         _ => chains!(v => _mm512_fmadd_pd(*v, one, eps)),
     }
     a.iter().map(|&v| _mm512_reduce_add_pd(v)).sum()
