@@ -123,10 +123,16 @@ pub fn compute_on(
         );
     }
     let l = c.laws;
+    let step = Step {
+        c,
+        dt,
+        strain_rate,
+        side,
+    };
     macro_rules! dispatch {
         ($($e:literal $v:literal $f:literal $h:literal $b:literal),* $(,)?) => {
             match (l.elastic, l.viscous, l.friction, l.hamaker, l.bonds) {
-                $(($e, $v, $f, $h, $b) => run::<$e, $v, $f, $h, $b>(backend, c, dt, strain_rate, side, kin, pairs, loads),)*
+                $(($e, $v, $f, $h, $b) => run::<$e, $v, $f, $h, $b>(backend, &step, kin, pairs, loads),)*
             }
         };
     }
@@ -150,14 +156,19 @@ pub fn compute_on(
     )
 }
 
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn run<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool>(
-    backend: Backend,
-    c: &Coefficients,
+/// The scalar inputs of one evaluation, as [`compute`] takes them.
+#[derive(Clone, Copy)]
+struct Step<'a> {
+    c: &'a Coefficients,
     dt: f64,
     strain_rate: f64,
     side: f64,
+}
+
+#[inline(always)]
+fn run<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool>(
+    backend: Backend,
+    step: &Step,
     kin: &Kinematics,
     pairs: &mut PairList,
     loads: &mut Loads,
@@ -168,25 +179,15 @@ fn run<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool
         Backend::Portable => unsafe {
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("fma") {
-                return kernel_portable_fma::<E, V, F, H, B>(
-                    c,
-                    dt,
-                    strain_rate,
-                    side,
-                    kin,
-                    pairs,
-                    loads,
-                );
+                return kernel_portable_fma::<E, V, F, H, B>(step, kin, pairs, loads);
             }
             // Without FMA in hardware `mul_add` is a correctly rounded
             // library call: the same bits, slowly.
-            kernel::<Portable, E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads)
+            kernel::<Portable, E, V, F, H, B>(step, kin, pairs, loads)
         },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above, and `compute_on` checked that the CPU has AVX-512.
-        Backend::Avx512 => unsafe {
-            kernel_avx512::<E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads)
-        },
+        Backend::Avx512 => unsafe { kernel_avx512::<E, V, F, H, B>(step, kin, pairs, loads) },
         #[cfg(not(target_arch = "x86_64"))]
         Backend::Avx512 => unreachable!("no AVX-512 off x86_64"),
     }
@@ -198,17 +199,13 @@ macro_rules! kernel_with {
         $(#[$doc])*
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
-        #[allow(clippy::too_many_arguments)]
         unsafe fn $name<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool>(
-            c: &Coefficients,
-            dt: f64,
-            strain_rate: f64,
-            side: f64,
+            step: &Step,
             kin: &Kinematics,
             pairs: &mut PairList,
             loads: &mut Loads,
         ) -> PairStats {
-            unsafe { kernel::<$lanes, E, V, F, H, B>(c, dt, strain_rate, side, kin, pairs, loads) }
+            unsafe { kernel::<$lanes, E, V, F, H, B>(step, kin, pairs, loads) }
         }
     };
 }
@@ -396,7 +393,6 @@ struct Acc<L: Lanes> {
 }
 
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 unsafe fn kernel<
     L: Lanes,
     const E: bool,
@@ -405,14 +401,17 @@ unsafe fn kernel<
     const H: bool,
     const B: bool,
 >(
-    c: &Coefficients,
-    dt: f64,
-    strain_rate: f64,
-    side: f64,
+    step: &Step,
     kin: &Kinematics,
     pairs: &mut PairList,
     loads: &mut Loads,
 ) -> PairStats {
+    let Step {
+        c,
+        dt,
+        strain_rate,
+        side,
+    } = *step;
     let n = kin.x.len();
     // Sums per particle, as records; copied out into `loads` at the end.
     let mut sums = vec![Rec::default(); n];
