@@ -7,6 +7,16 @@ pub mod analysis;
 pub mod cli;
 pub mod engine;
 pub mod plot;
+pub mod provenance;
 pub mod runner;
 pub mod store;
 pub mod sweep;
+
+/// The message of a caught panic (`catch_unwind`'s payload).
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "(no message)".into())
+}

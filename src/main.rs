@@ -6,6 +6,15 @@ fn main() -> std::process::ExitCode {
     let cli = sweep::cli::Cli::parse();
     match sweep::cli::run(cli) {
         Ok(code) => code,
+        // The reader of stdout has gone (`sweep query … | head`): stop quietly.
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            }) =>
+        {
+            std::process::ExitCode::SUCCESS
+        }
         Err(e) => {
             // The error and its causes, each once (typed errors already quote
             // their source in their own message).
@@ -17,7 +26,8 @@ fn main() -> std::process::ExitCode {
                     message.push_str(&text);
                 }
             }
-            eprintln!("error: {message}");
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "error: {message}");
             std::process::ExitCode::FAILURE
         }
     }

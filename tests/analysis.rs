@@ -243,6 +243,7 @@ fn synthetic(seeds: usize, rates: &[(&str, f64)]) -> CampaignData {
                         compression,
                         relaxation,
                         timeline,
+                        ..Default::default()
                     }
                 })
                 .collect();
@@ -257,6 +258,8 @@ fn synthetic(seeds: usize, rates: &[(&str, f64)]) -> CampaignData {
         .collect();
     CampaignData {
         campaign: "synthetic".into(),
+        variant: String::new(),
+        particles: 100,
         initial_density: 0.5,
         target_density: 0.95,
         density_step: 0.001,

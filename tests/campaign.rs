@@ -2,83 +2,15 @@
 //! SQLite databases — plan, run, resume after SIGKILL and after Ctrl-C,
 //! one writer, read-only queries, isolated failures, job identity.
 
-use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command as StdCommand, Stdio};
+mod common;
 
-use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+use std::process::Command as StdCommand;
+
+use common::cli::{count, samples_hash, stderr_lines, sweep, sweep_child, wait_for_lines};
 use rusqlite::Connection;
 
 const SMOKE: &str = "sweeps/smoke.json";
-
-fn sweep() -> Command {
-    Command::cargo_bin("sweep").unwrap()
-}
-
-fn sweep_child(args: &[&str]) -> Child {
-    StdCommand::new(assert_cmd::cargo::cargo_bin("sweep"))
-        .args(args)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-type StderrLines = std::io::Lines<BufReader<std::process::ChildStderr>>;
-
-/// The child's stderr, line by line.
-fn stderr_lines(child: &mut Child) -> StderrLines {
-    BufReader::new(child.stderr.take().unwrap()).lines()
-}
-
-/// Read stderr until `count` lines starting with `prefix` were seen.
-fn wait_for_lines(stderr: &mut StderrLines, prefix: &str, count: usize) -> Vec<String> {
-    let mut lines = Vec::new();
-    let mut seen = 0;
-    for line in stderr.by_ref() {
-        let line = line.unwrap();
-        if line.starts_with(prefix) {
-            seen += 1;
-        }
-        lines.push(line);
-        if seen >= count {
-            break;
-        }
-    }
-    assert!(seen >= count, "child ended early: {lines:?}");
-    lines
-}
-
-/// BLAKE3 of every column of every sample, in (job, step) order, floats by bits.
-fn samples_hash(db: &Path) -> (String, usize) {
-    let conn = Connection::open(db).unwrap();
-    let mut st = conn
-        .prepare("SELECT * FROM samples ORDER BY job_id, step")
-        .unwrap();
-    let columns = st.column_count();
-    let mut rows = st.query([]).unwrap();
-    let mut h = blake3::Hasher::new();
-    let mut n = 0;
-    while let Some(r) = rows.next().unwrap() {
-        for k in 0..columns {
-            match r.get_ref(k).unwrap() {
-                rusqlite::types::ValueRef::Real(f) => h.update(&f.to_bits().to_le_bytes()),
-                rusqlite::types::ValueRef::Integer(i) => h.update(&i.to_le_bytes()),
-                rusqlite::types::ValueRef::Text(t) => h.update(t),
-                other => panic!("unexpected {other:?}"),
-            };
-        }
-        n += 1;
-    }
-    (h.finalize().to_hex().to_string(), n)
-}
-
-fn count(db: &Path, sql: &str) -> i64 {
-    Connection::open(db)
-        .unwrap()
-        .query_row(sql, [], |r| r.get(0))
-        .unwrap()
-}
 
 fn run_to_completion(db: &Path, extra: &[&str]) -> String {
     let out = sweep()
@@ -239,7 +171,7 @@ fn second_writer_is_refused_while_readers_work() {
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
-        err.contains("another `sweep run` is writing to this database"),
+        err.contains("another sweep process (pid") && err.contains("is writing to this database"),
         "{err}"
     );
     // Readers work while the first one writes.
@@ -340,7 +272,11 @@ fn failures_are_isolated_listed_and_retried() {
     let db = dir.path().join("f.sqlite");
     let args = ["run", spec.to_str().unwrap(), "--db", db.to_str().unwrap()];
     let out = sweep().args(args).output().unwrap();
-    assert!(!out.status.success());
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "some jobs failed: exit status 3"
+    );
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
         err.contains("FAILED boom seed 7") && err.contains("instability"),

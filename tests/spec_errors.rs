@@ -90,7 +90,11 @@ fn unknown_top_level_field() {
 fn wrong_type() {
     check(
         &spec(r#""rates": [{"name": "v1", "strain_per_step": "fast", "seeds": 2}]"#),
-        &["rates[0].strain_per_step", "invalid type", "\"fast\""],
+        &[
+            "rates[0].strain_per_step",
+            "must be a number",
+            "got string \"fast\"",
+        ],
     );
 }
 

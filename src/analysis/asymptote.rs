@@ -10,6 +10,59 @@
 use serde::{Deserialize, Serialize};
 
 use crate::engine::contact::Coefficients;
+use crate::engine::units::Units;
+
+/// The densities at which the asymptote is evaluated: from `CURVE_START` in
+/// steps of `CURVE_STEP` up to `CURVE_END` (well past close packing, so that
+/// the curve reaches any pressure a campaign can produce).
+const CURVE_START: f64 = 0.5;
+const CURVE_STEP: f64 = 0.00025;
+const CURVE_END: f64 = 1.2;
+/// The regular packings span k = 3 (honeycomb) to 6 (hexagonal): the
+/// asymptote is drawn where the fitted k_av lies in that range.
+const K_RANGE: std::ops::RangeInclusive<f64> = 3.0..=6.0;
+
+/// The asymptote (ρ, p in MPa) for k_av(ρ) = a + bρ², from the start of the
+/// fit window, on its high-pressure branch: from the last minimum of the
+/// pressure on (where k_av still rises steeply the regular density outruns
+/// ρ and the formula falls before it rises). Notes say where the branch
+/// starts, or why the curve is empty.
+pub fn curve(
+    c: &Coefficients,
+    units: &Units,
+    a: f64,
+    b: f64,
+    window: [f64; 2],
+    notes: &mut Vec<String>,
+) -> Vec<(f64, f64)> {
+    let steps = ((CURVE_END - CURVE_START) / CURVE_STEP).round() as usize;
+    let mut curve = Vec::new();
+    for step in 0..=steps {
+        let rho = CURVE_START + step as f64 * CURVE_STEP;
+        let k = a + b * rho * rho;
+        if rho >= window[0] && K_RANGE.contains(&k) {
+            curve.push((rho, units.stress_to_mpa(pressure(c, rho, k))));
+        }
+    }
+    if let Some(k_min) = (0..curve.len())
+        .rev()
+        .find(|&k| k == 0 || curve[k - 1].1 > curve[k].1)
+    {
+        if k_min > 0 {
+            notes.push(format!(
+                "asymptote: its high-pressure branch starts at ρ = {:.3} (below, k_av(ρ) rises faster than the regular packing allows)",
+                curve[k_min].0
+            ));
+        }
+        curve.drain(..k_min);
+    }
+    if curve.is_empty() {
+        notes.push(format!(
+            "asymptote: the fitted k_av = {a:.3} + {b:.3} ρ² never lies between 3 and 6 for ρ in [{CURVE_START}, {CURVE_END}]"
+        ));
+    }
+    curve
+}
 
 /// Density of a regular disk packing of coordination `k`.
 pub fn regular_density(k: f64) -> f64 {

@@ -5,10 +5,23 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::params::ModelParams;
 
+/// What a finished job cost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct JobCost {
+    /// Wall time, summed over attempts and resumes.
+    pub wall_seconds: f64,
+    /// CPU time of the worker thread (0 for jobs run before it was recorded).
+    pub cpu_seconds: f64,
+    /// Steps × particles.
+    pub particle_steps: f64,
+}
+
 /// One finished job's curves.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct JobCurves {
     pub seed: u64,
+    #[serde(default)]
+    pub cost: JobCost,
     /// Compression samples: density, pressure (MPa), coordination; density increasing.
     pub compression: Vec<(f64, f64, f64)>,
     /// Post-relaxation samples: time since the end of compression (ns), pressure (MPa).
@@ -33,6 +46,12 @@ pub struct RateData {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CampaignData {
     pub campaign: String,
+    /// The variant's label ("" when the campaign has no axes).
+    #[serde(default)]
+    pub variant: String,
+    /// Number of particles of every job (0 when not known).
+    #[serde(default)]
+    pub particles: usize,
     pub initial_density: f64,
     pub target_density: f64,
     /// Density step of the compression sampling (the common grid's spacing).

@@ -10,8 +10,10 @@
 //! captures the correlation between neighbouring points of a curve: prefer it.
 
 pub mod asymptote;
+pub mod compare;
 pub mod data;
 pub mod ensemble;
+pub mod observables;
 pub mod ratelaw;
 pub mod relaxation;
 pub mod stats;
@@ -114,8 +116,12 @@ pub struct RateLaw {
     pub k_v_err: f64,
     pub c0_mpa: f64,
     pub c0_err: f64,
-    /// "power" or "logarithmic", by AICc.
+    /// "power" or "logarithmic", by `criterion`.
     pub preferred: String,
+    /// How `preferred` was decided: "AICc", or "AIC" with the reason when
+    /// AICc is undefined (too few rates for the parameters).
+    #[serde(default)]
+    pub criterion: String,
     /// (ρ, p_stat in MPa).
     pub static_curve: Vec<(f64, f64)>,
     pub dynamic: Vec<DynamicPressure>,
@@ -125,6 +131,11 @@ pub struct RateLaw {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AnalysisReport {
     pub campaign: String,
+    /// The variant analysed ("" when the campaign has no axes).
+    #[serde(default)]
+    pub variant: String,
+    /// The options as used: `reference` and `window` resolved (stored in
+    /// `analysis_reports.options_json`).
     pub options: AnalysisOptions,
     pub initial_density: f64,
     pub target_density: f64,
@@ -245,14 +256,29 @@ fn coordination_fit(c: &Curves, usable: &[usize], window: [f64; 2]) -> Option<Co
     ))
 }
 
-/// Analyse a campaign's finished jobs.
-pub fn analyze(data: &CampaignData, options: &AnalysisOptions) -> AnalysisReport {
-    let mut notes = Vec::new();
-    let grid = ensemble::density_grid(data);
-    let rho0 = data.initial_density;
-    let window = options
-        .window
-        .unwrap_or([0.5 * (rho0 + data.target_density), data.target_density]);
+/// The standard errors of a curve as fit weights, when every one is usable.
+fn weights(curve: &EnsembleCurve) -> Option<&[f64]> {
+    curve
+        .sem
+        .iter()
+        .all(|s| s.is_finite() && *s > 0.0)
+        .then_some(curve.sem.as_slice())
+}
+
+/// What is fixed for one analysis: the campaign, the options, the grid and
+/// the window, and which rates have finished jobs.
+struct Setup<'a> {
+    data: &'a CampaignData,
+    options: &'a AnalysisOptions,
+    grid: Vec<f64>,
+    rho0: f64,
+    window: [f64; 2],
+    /// Rates (indices into `data.rates`) with at least one finished job.
+    usable: Vec<usize>,
+}
+
+/// Per-rate job counts, and notes on partial or single-seed ensembles.
+fn rate_summaries(data: &CampaignData, notes: &mut Vec<String>) -> Vec<RateSummary> {
     let rates: Vec<RateSummary> = data
         .rates
         .iter()
@@ -283,47 +309,48 @@ pub fn analyze(data: &CampaignData, options: &AnalysisOptions) -> AnalysisReport
             ));
         }
     }
-    let usable: Vec<usize> = (0..data.rates.len())
-        .filter(|&k| !data.rates[k].jobs.is_empty())
-        .collect();
-    let all: Vec<Vec<usize>> = data
-        .rates
-        .iter()
-        .map(|r| (0..r.jobs.len()).collect())
-        .collect();
-    let main = curves(data, &grid, &all);
+    rates
+}
 
-    // Relaxation fits.
-    let mut relaxation_fits = Vec::new();
-    for &k in &usable {
-        let cur = &main.relaxation[k];
-        let sigma = cur
-            .sem
-            .iter()
-            .all(|s| s.is_finite() && *s > 0.0)
-            .then_some(cur.sem.as_slice());
-        match relaxation::fit(&cur.x, &cur.mean, sigma, None, None) {
-            Ok(fit) => relaxation_fits.push((k, fit)),
-            Err(e) => notes.push(format!("{}: relaxation fit: {e}", data.rates[k].name)),
+/// The relaxation law of every usable rate: (rate index, fit).
+fn relaxation_fits(
+    s: &Setup,
+    curves: &Curves,
+    notes: &mut Vec<String>,
+) -> Vec<(usize, RelaxationFit)> {
+    let mut fits = Vec::new();
+    for &k in &s.usable {
+        let cur = &curves.relaxation[k];
+        match relaxation::fit(&cur.x, &cur.mean, weights(cur), None, None) {
+            Ok(fit) => fits.push((k, fit)),
+            Err(e) => notes.push(format!("{}: relaxation fit: {e}", s.data.rates[k].name)),
         }
     }
+    fits
+}
 
-    // Reference rate: the option, else the campaign's own, else v3, else the slowest.
-    let reference = match options.reference.as_ref().or(data.reference_rate.as_ref()) {
-        Some(name) => match usable.iter().find(|&&k| &data.rates[k].name == name) {
+/// The reference rate of Δp: the option, else the campaign's own, else v3,
+/// else the slowest rate with finished jobs.
+fn reference_rate(s: &Setup, notes: &mut Vec<String>) -> Option<usize> {
+    let data = s.data;
+    match s.options.reference.as_ref().or(data.reference_rate.as_ref()) {
+        Some(name) => match s.usable.iter().find(|&&k| &data.rates[k].name == name) {
             Some(&k) => Some(k),
             None => {
                 notes.push(format!("rate law: reference rate {name} has no finished job"));
                 None
             }
         },
-        None => usable
+        None => s
+            .usable
             .iter()
             .find(|&&k| data.rates[k].name == "v3")
             .copied()
             .or_else(|| {
-                let slowest = usable.iter().copied().min_by(|&a, &b| {
-                    data.rates[a].strain_rate_per_s.total_cmp(&data.rates[b].strain_rate_per_s)
+                let slowest = s.usable.iter().copied().min_by(|&a, &b| {
+                    data.rates[a]
+                        .strain_rate_per_s
+                        .total_cmp(&data.rates[b].strain_rate_per_s)
                 });
                 if let Some(k) = slowest {
                     notes.push(format!(
@@ -333,268 +360,340 @@ pub fn analyze(data: &CampaignData, options: &AnalysisOptions) -> AnalysisReport
                 }
                 slowest
             }),
-    };
-
-    let rate_law_of = |c: &Curves,
-                       reference: usize|
-     -> Result<(Vec<usize>, PowerFit, CoefficientLaw), String> {
-        let (idx, s, known) = series(c, reference, rho0, window, &usable);
-        if idx.is_empty() {
-            return Err("no rate besides the reference has data in the window".into());
-        }
-        let stage1 = fit_power(&s, known)?;
-        let v_ref = data.rates[reference].strain_rate_per_s;
-        let u: Vec<f64> = idx
-            .iter()
-            .map(|&k| data.rates[k].strain_rate_per_s / v_ref)
-            .collect();
-        let law = ratelaw::fit_coefficients(&u, &stage1.c, &stage1.c_err, options.alpha, known)?;
-        Ok((idx, stage1, law))
-    };
-    use ratelaw::fit_power;
-
-    let mut rate_law = None;
-    if let Some(r) = reference {
-        match rate_law_of(&main, r) {
-            Ok((idx, stage1, law)) => {
-                let v_ref = data.rates[r].strain_rate_per_s;
-                let k_v = law.big_k / v_ref.powf(law.alpha);
-                let k_v_err = law.big_k_err / v_ref.powf(law.alpha);
-                let c0 = -law.big_k;
-                let refc = &main.densification[r];
-                let static_curve: Vec<(f64, f64)> = refc
-                    .x
-                    .iter()
-                    .zip(&refc.mean)
-                    .map(|(&rho, &p)| (rho, p + c0 * (rho - rho0).powf(stage1.beta)))
-                    .collect();
-                let mut dynamic = Vec::new();
-                for &target in &DYNAMIC_DENSITIES {
-                    for &k in &usable {
-                        let cur = &main.densification[k];
-                        let Some(&last) = cur.x.last() else { continue };
-                        let rho = if target > last { last } else { target };
-                        if target - rho > 0.01 + 1e-9 {
-                            continue;
-                        }
-                        let (Some(p), Some(e), Some(pr), Some(er)) = (
-                            cur.mean_at(rho),
-                            cur.sem_at(rho),
-                            refc.mean_at(rho),
-                            refc.sem_at(rho),
-                        ) else {
-                            continue;
-                        };
-                        let x = rho - rho0;
-                        let u = data.rates[k].strain_rate_per_s / v_ref;
-                        dynamic.push(DynamicPressure {
-                            rate: data.rates[k].name.clone(),
-                            strain_rate_per_s: data.rates[k].strain_rate_per_s,
-                            density: rho,
-                            data_mpa: p - pr - c0 * x.powf(stage1.beta),
-                            data_err: (e.powi(2) + er.powi(2)).sqrt(),
-                            model_mpa: law.big_k * u.powf(law.alpha) * x.powf(stage1.beta),
-                        });
-                    }
-                }
-                // AICc where it is defined for both laws, else plain AIC (few rates).
-                let (pa, la) = if law.goodness.aicc.is_finite() && law.log_goodness.aicc.is_finite()
-                {
-                    (law.goodness.aicc, law.log_goodness.aicc)
-                } else {
-                    (law.goodness.aic, law.log_goodness.aic)
-                };
-                let preferred = if pa <= la { "power" } else { "logarithmic" };
-                rate_law = Some(RateLaw {
-                    reference: data.rates[r].name.clone(),
-                    reference_strain_rate_per_s: v_ref,
-                    window,
-                    coefficients: idx
-                        .iter()
-                        .enumerate()
-                        .map(|(m, &k)| RateCoefficient {
-                            rate: data.rates[k].name.clone(),
-                            strain_rate_per_s: data.rates[k].strain_rate_per_s,
-                            c_mpa: stage1.c[m],
-                            c_err: stage1.c_err[m],
-                            c_bootstrap_err: f64::NAN,
-                        })
-                        .collect(),
-                    beta_bootstrap_err: f64::NAN,
-                    stage1,
-                    alpha_bootstrap_err: f64::NAN,
-                    k_v,
-                    k_v_err,
-                    c0_mpa: c0,
-                    c0_err: law.big_k_err,
-                    preferred: preferred.into(),
-                    law,
-                    static_curve,
-                    dynamic,
-                });
-            }
-            Err(e) => notes.push(format!("rate law: {e}")),
-        }
     }
+}
 
-    // Asymptote.
-    let coefficients = Coefficients::new(&data.model);
-    let units = Units::of(&data.model.material);
-    let mut asymptote = None;
-    match coordination_fit(&main, &usable, window) {
-        Some((a, a_err, b, b_err, points)) => {
-            // The regular packings span k = 3 (honeycomb) to 6 (hexagonal):
-            // the asymptote is drawn where the fitted k_av lies in that range.
-            let mut curve = Vec::new();
-            for step in 0..=2800 {
-                let rho = 0.5 + step as f64 * 0.00025;
-                let k = a + b * rho * rho;
-                if rho >= window[0] && (3.0..=6.0).contains(&k) {
-                    curve.push((
-                        rho,
-                        units.stress_to_mpa(asymptote::pressure(&coefficients, rho, k)),
-                    ));
-                }
+/// Both stages of the rate law on one set of curves: the rates fitted (their
+/// indices), β and the c_v, and c_v = c₀ + k_v v^α.
+fn fit_rate_law(
+    s: &Setup,
+    curves: &Curves,
+    reference: usize,
+) -> Result<(Vec<usize>, PowerFit, CoefficientLaw), String> {
+    let (idx, series, known) = series(curves, reference, s.rho0, s.window, &s.usable);
+    if idx.is_empty() {
+        return Err("no rate besides the reference has data in the window".into());
+    }
+    let stage1 = ratelaw::fit_power(&series, known)?;
+    let v_ref = s.data.rates[reference].strain_rate_per_s;
+    let u: Vec<f64> = idx
+        .iter()
+        .map(|&k| s.data.rates[k].strain_rate_per_s / v_ref)
+        .collect();
+    let law = ratelaw::fit_coefficients(&u, &stage1.c, &stage1.c_err, s.options.alpha, known)?;
+    Ok((idx, stage1, law))
+}
+
+/// Dynamic minus static pressure p(ρ, v) − p_stat(ρ) of every usable rate at
+/// the densities of [`DYNAMIC_DENSITIES`] (the last sampled density when the
+/// campaign stops within 0.01 below one).
+fn dynamic_pressures(
+    s: &Setup,
+    curves: &Curves,
+    reference: usize,
+    stage1: &PowerFit,
+    law: &CoefficientLaw,
+) -> Vec<DynamicPressure> {
+    let refc = &curves.densification[reference];
+    let v_ref = s.data.rates[reference].strain_rate_per_s;
+    let c0 = -law.big_k;
+    let mut dynamic = Vec::new();
+    for &target in &DYNAMIC_DENSITIES {
+        for &k in &s.usable {
+            let cur = &curves.densification[k];
+            let Some(&last) = cur.x.last() else { continue };
+            let rho = if target > last { last } else { target };
+            if target - rho > 0.01 + 1e-9 {
+                continue;
             }
-            // Keep the high-pressure branch: from the last minimum of the
-            // pressure on (where k_av still rises steeply the regular density
-            // outruns ρ and the formula falls before it rises).
-            if let Some(k_min) = (0..curve.len())
-                .rev()
-                .find(|&k| k == 0 || curve[k - 1].1 > curve[k].1)
-            {
-                if k_min > 0 {
-                    notes.push(format!(
-                        "asymptote: its high-pressure branch starts at ρ = {:.3} (below, k_av(ρ) rises faster than the regular packing allows)",
-                        curve[k_min].0
-                    ));
-                }
-                curve.drain(..k_min);
-            }
-            if curve.is_empty() {
-                notes.push(format!(
-                    "asymptote: the fitted k_av = {a:.3} + {b:.3} ρ² never lies between 3 and 6 for ρ in [0.5, 1.2]"
-                ));
-            }
-            let mut density_errors = Vec::new();
-            for &k in &usable {
-                let cur = &main.densification[k];
-                let (Some(&rho), Some(&p)) = (cur.x.last(), cur.mean.last()) else {
-                    continue;
-                };
-                let ra = asymptote::density_at(&curve, p).unwrap_or(f64::NAN);
-                density_errors.push(DensityError {
-                    rate: data.rates[k].name.clone(),
-                    pressure_mpa: p,
-                    density: rho,
-                    asymptote_density: ra,
-                    difference: rho - ra,
-                    asymptote_pressure_mpa: asymptote::pressure_at(&curve, rho).unwrap_or(f64::NAN),
-                });
-            }
-            asymptote = Some(Asymptote {
-                window,
-                a,
-                a_err,
-                b,
-                b_err,
-                points,
-                curve,
-                density_errors,
+            let (Some(p), Some(e), Some(pr), Some(er)) = (
+                cur.mean_at(rho),
+                cur.sem_at(rho),
+                refc.mean_at(rho),
+                refc.sem_at(rho),
+            ) else {
+                continue;
+            };
+            let x = rho - s.rho0;
+            let u = s.data.rates[k].strain_rate_per_s / v_ref;
+            dynamic.push(DynamicPressure {
+                rate: s.data.rates[k].name.clone(),
+                strain_rate_per_s: s.data.rates[k].strain_rate_per_s,
+                density: rho,
+                data_mpa: p - pr - c0 * x.powf(stage1.beta),
+                data_err: (e.powi(2) + er.powi(2)).sqrt(),
+                model_mpa: law.big_k * u.powf(law.alpha) * x.powf(stage1.beta),
             });
         }
-        None => notes.push("asymptote: fewer than 3 coordination points in the window".into()),
     }
+    dynamic
+}
 
-    // Bootstrap over seeds.
-    let mut boot_relax: Vec<Vec<[f64; 5]>> = vec![Vec::new(); relaxation_fits.len()];
-    let mut boot_beta = Vec::new();
-    let mut boot_alpha = Vec::new();
-    let mut boot_c: Vec<Vec<f64>> =
-        vec![Vec::new(); rate_law.as_ref().map_or(0, |l| l.coefficients.len())];
-    let mut boot_ab = (Vec::new(), Vec::new());
-    let multi_seed = usable.iter().any(|&k| data.rates[k].jobs.len() > 1);
-    if options.bootstrap > 0 && multi_seed {
-        let mut rs = Resampler::new(options.seed);
-        for _ in 0..options.bootstrap {
-            let picks: Vec<Vec<usize>> = data
-                .rates
-                .iter()
-                .map(|r| rs.indices(r.jobs.len()))
-                .collect();
-            let c = curves(data, &grid, &picks);
-            for (m, (k, fit)) in relaxation_fits.iter().enumerate() {
-                if data.rates[*k].jobs.len() < 2 {
-                    continue;
-                }
-                let cur = &c.relaxation[*k];
-                let sigma = cur
-                    .sem
-                    .iter()
-                    .all(|s| s.is_finite() && *s > 0.0)
-                    .then_some(cur.sem.as_slice());
-                if let Ok(f) = relaxation::fit(&cur.x, &cur.mean, sigma, Some(fit), Some(fit.model))
-                {
-                    boot_relax[m].push([f.p0, f.p1, f.tau1_ns, f.p2, f.tau2_ns]);
-                }
+/// The rate law against `reference` and what follows from it (bootstrap
+/// errors left NaN for [`apply_bootstrap`]).
+fn rate_law(s: &Setup, curves: &Curves, reference: usize) -> Result<RateLaw, String> {
+    let (idx, stage1, law) = fit_rate_law(s, curves, reference)?;
+    let data = s.data;
+    let v_ref = data.rates[reference].strain_rate_per_s;
+    let k_v = law.big_k / v_ref.powf(law.alpha);
+    let k_v_err = law.big_k_err / v_ref.powf(law.alpha);
+    let c0 = -law.big_k;
+    let refc = &curves.densification[reference];
+    let static_curve: Vec<(f64, f64)> = refc
+        .x
+        .iter()
+        .zip(&refc.mean)
+        .map(|(&rho, &p)| (rho, p + c0 * (rho - s.rho0).powf(stage1.beta)))
+        .collect();
+    let dynamic = dynamic_pressures(s, curves, reference, &stage1, &law);
+    // AICc where it is defined for both laws, else plain AIC (few rates).
+    let (pa, la, criterion) = if law.goodness.aicc.is_finite() && law.log_goodness.aicc.is_finite()
+    {
+        (law.goodness.aicc, law.log_goodness.aicc, "AICc".to_string())
+    } else {
+        (
+                law.goodness.aic,
+                law.log_goodness.aic,
+                format!(
+                    "AIC, because AICc is undefined with {} coefficients c_v for {} parameters (it needs more than parameters + 1)",
+                    law.goodness.points, law.goodness.parameters
+                ),
+            )
+    };
+    let preferred = if pa <= la { "power" } else { "logarithmic" };
+    Ok(RateLaw {
+        reference: data.rates[reference].name.clone(),
+        reference_strain_rate_per_s: v_ref,
+        window: s.window,
+        coefficients: idx
+            .iter()
+            .enumerate()
+            .map(|(m, &k)| RateCoefficient {
+                rate: data.rates[k].name.clone(),
+                strain_rate_per_s: data.rates[k].strain_rate_per_s,
+                c_mpa: stage1.c[m],
+                c_err: stage1.c_err[m],
+                c_bootstrap_err: f64::NAN,
+            })
+            .collect(),
+        beta_bootstrap_err: f64::NAN,
+        stage1,
+        alpha_bootstrap_err: f64::NAN,
+        k_v,
+        k_v_err,
+        c0_mpa: c0,
+        c0_err: law.big_k_err,
+        preferred: preferred.into(),
+        criterion,
+        law,
+        static_curve,
+        dynamic,
+    })
+}
+
+/// The coordination fit, the asymptote's curve and each rate's distance from
+/// it at its highest pressure.
+fn asymptote(s: &Setup, curves: &Curves, notes: &mut Vec<String>) -> Option<Asymptote> {
+    let Some((a, a_err, b, b_err, points)) = coordination_fit(curves, &s.usable, s.window) else {
+        notes.push("asymptote: fewer than 3 coordination points in the window".into());
+        return None;
+    };
+    let coefficients = Coefficients::new(&s.data.model);
+    let units = Units::of(&s.data.model.material);
+    let curve = asymptote::curve(&coefficients, &units, a, b, s.window, notes);
+    let mut density_errors = Vec::new();
+    for &k in &s.usable {
+        let cur = &curves.densification[k];
+        let (Some(&rho), Some(&p)) = (cur.x.last(), cur.mean.last()) else {
+            continue;
+        };
+        let ra = asymptote::density_at(&curve, p).unwrap_or(f64::NAN);
+        density_errors.push(DensityError {
+            rate: s.data.rates[k].name.clone(),
+            pressure_mpa: p,
+            density: rho,
+            asymptote_density: ra,
+            difference: rho - ra,
+            asymptote_pressure_mpa: asymptote::pressure_at(&curve, rho).unwrap_or(f64::NAN),
+        });
+    }
+    Some(Asymptote {
+        window: s.window,
+        a,
+        a_err,
+        b,
+        b_err,
+        points,
+        curve,
+        density_errors,
+    })
+}
+
+/// The bootstrap over seeds: each fit again on resampled ensembles.
+#[derive(Default)]
+struct Bootstrap {
+    /// Per relaxation fit: (p₀, p₁, τ₁, p₂, τ₂) of each resample.
+    relaxation: Vec<Vec<[f64; 5]>>,
+    beta: Vec<f64>,
+    alpha: Vec<f64>,
+    /// Per rate-law coefficient: c_v of each resample.
+    c: Vec<Vec<f64>>,
+    a: Vec<f64>,
+    b: Vec<f64>,
+}
+
+fn bootstrap(
+    s: &Setup,
+    relaxation_fits: &[(usize, RelaxationFit)],
+    rate_law: Option<&RateLaw>,
+    reference: Option<usize>,
+) -> Bootstrap {
+    let data = s.data;
+    let mut out = Bootstrap {
+        relaxation: vec![Vec::new(); relaxation_fits.len()],
+        c: vec![Vec::new(); rate_law.map_or(0, |l| l.coefficients.len())],
+        ..Default::default()
+    };
+    let multi_seed = s.usable.iter().any(|&k| data.rates[k].jobs.len() > 1);
+    if s.options.bootstrap == 0 || !multi_seed {
+        return out;
+    }
+    let mut rs = Resampler::new(s.options.seed);
+    for _ in 0..s.options.bootstrap {
+        let picks: Vec<Vec<usize>> = data
+            .rates
+            .iter()
+            .map(|r| rs.indices(r.jobs.len()))
+            .collect();
+        let c = curves(data, &s.grid, &picks);
+        for (m, (k, fit)) in relaxation_fits.iter().enumerate() {
+            if data.rates[*k].jobs.len() < 2 {
+                continue;
             }
-            if let (Some(law), Some(r)) = (&rate_law, reference) {
-                if let Ok((idx, s1, l)) = rate_law_of(&c, r) {
-                    boot_beta.push(s1.beta);
-                    boot_alpha.push(l.alpha);
-                    for (m, coef) in law.coefficients.iter().enumerate() {
-                        if let Some(pos) = idx.iter().position(|&k| data.rates[k].name == coef.rate)
-                        {
-                            boot_c[m].push(s1.c[pos]);
-                        }
+            let cur = &c.relaxation[*k];
+            if let Ok(f) =
+                relaxation::fit(&cur.x, &cur.mean, weights(cur), Some(fit), Some(fit.model))
+            {
+                out.relaxation[m].push([f.p0, f.p1, f.tau1_ns, f.p2, f.tau2_ns]);
+            }
+        }
+        if let (Some(law), Some(r)) = (rate_law, reference) {
+            if let Ok((idx, s1, l)) = fit_rate_law(s, &c, r) {
+                out.beta.push(s1.beta);
+                out.alpha.push(l.alpha);
+                for (m, coef) in law.coefficients.iter().enumerate() {
+                    if let Some(pos) = idx.iter().position(|&k| data.rates[k].name == coef.rate) {
+                        out.c[m].push(s1.c[pos]);
                     }
                 }
             }
-            if let Some((a, _, b, _, _)) = coordination_fit(&c, &usable, window) {
-                boot_ab.0.push(a);
-                boot_ab.1.push(b);
-            }
+        }
+        if let Some((a, _, b, _, _)) = coordination_fit(&c, &s.usable, s.window) {
+            out.a.push(a);
+            out.b.push(b);
         }
     }
-    let relaxation_fits = relaxation_fits
+    out
+}
+
+/// The bootstrap spreads written into the rate law; the relaxation results.
+fn apply_bootstrap(
+    data: &CampaignData,
+    boot: &Bootstrap,
+    relaxation_fits: Vec<(usize, RelaxationFit)>,
+    rate_law: &mut Option<RateLaw>,
+) -> Vec<RelaxationResult> {
+    if let Some(law) = rate_law {
+        law.beta_bootstrap_err = spread(&boot.beta);
+        law.alpha_bootstrap_err = if law.law.alpha_fixed {
+            0.0
+        } else {
+            spread(&boot.alpha)
+        };
+        for (m, coef) in law.coefficients.iter_mut().enumerate() {
+            coef.c_bootstrap_err = spread(&boot.c[m]);
+        }
+    }
+    relaxation_fits
         .into_iter()
         .enumerate()
         .map(|(m, (k, fit))| {
-            let col = |q: usize| spread(&boot_relax[m].iter().map(|v| v[q]).collect::<Vec<_>>());
+            let col =
+                |q: usize| spread(&boot.relaxation[m].iter().map(|v| v[q]).collect::<Vec<_>>());
             RelaxationResult {
                 rate: data.rates[k].name.clone(),
                 fit,
                 bootstrap_err: [col(0), col(1), col(2), col(3), col(4)],
-                bootstrap_samples: boot_relax[m].len(),
+                bootstrap_samples: boot.relaxation[m].len(),
             }
         })
+        .collect()
+}
+
+/// Analyse a campaign's finished jobs: ensemble curves, relaxation law, rate
+/// law and asymptote, each with its bootstrap over seeds.
+pub fn analyze(data: &CampaignData, options: &AnalysisOptions) -> AnalysisReport {
+    let mut notes = Vec::new();
+    let rho0 = data.initial_density;
+    let setup = Setup {
+        data,
+        options,
+        grid: ensemble::density_grid(data),
+        rho0,
+        window: options
+            .window
+            .unwrap_or([0.5 * (rho0 + data.target_density), data.target_density]),
+        usable: (0..data.rates.len())
+            .filter(|&k| !data.rates[k].jobs.is_empty())
+            .collect(),
+    };
+    let rates = rate_summaries(data, &mut notes);
+    let all: Vec<Vec<usize>> = data
+        .rates
+        .iter()
+        .map(|r| (0..r.jobs.len()).collect())
         .collect();
-    if let Some(law) = &mut rate_law {
-        law.beta_bootstrap_err = spread(&boot_beta);
-        law.alpha_bootstrap_err = if law.law.alpha_fixed {
-            0.0
-        } else {
-            spread(&boot_alpha)
-        };
-        for (m, coef) in law.coefficients.iter_mut().enumerate() {
-            coef.c_bootstrap_err = spread(&boot_c[m]);
+    let main = curves(data, &setup.grid, &all);
+    let fits = relaxation_fits(&setup, &main, &mut notes);
+    let reference = reference_rate(&setup, &mut notes);
+    let mut rate_law = match reference.map(|r| rate_law(&setup, &main, r)) {
+        Some(Ok(law)) => Some(law),
+        Some(Err(e)) => {
+            notes.push(format!("rate law: {e}"));
+            None
         }
-    }
+        None => None,
+    };
+    let asymptote = asymptote(&setup, &main, &mut notes);
+    let boot = bootstrap(&setup, &fits, rate_law.as_ref(), reference);
+    let relaxation_fits = apply_bootstrap(data, &boot, fits, &mut rate_law);
     AnalysisReport {
         campaign: data.campaign.clone(),
-        options: options.clone(),
+        variant: data.variant.clone(),
+        // The options actually used: the reference and the window resolved
+        // (the reference stays unset when no rate could be one).
+        options: AnalysisOptions {
+            reference: reference.map(|k| data.rates[k].name.clone()),
+            window: Some(setup.window),
+            ..options.clone()
+        },
         initial_density: rho0,
         target_density: data.target_density,
         rates,
         notes,
-        densification: usable
+        densification: setup
+            .usable
             .iter()
             .map(|&k| main.densification[k].clone())
             .collect(),
-        relaxation: usable.iter().map(|&k| main.relaxation[k].clone()).collect(),
+        relaxation: setup
+            .usable
+            .iter()
+            .map(|&k| main.relaxation[k].clone())
+            .collect(),
         relaxation_fits,
         rate_law,
         asymptote,
-        asymptote_bootstrap_err: [spread(&boot_ab.0), spread(&boot_ab.1)],
+        asymptote_bootstrap_err: [spread(&boot.a), spread(&boot.b)],
     }
 }

@@ -3,11 +3,13 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::{Args, ValueEnum};
 
+use crate::analysis::data::CampaignData;
 use crate::analysis::{self, AnalysisOptions, AnalysisReport};
+use crate::store::analysis::StoredCampaign;
 use crate::store::Store;
+use crate::sweep::Variant;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Format {
@@ -23,12 +25,15 @@ pub struct AnalyzeArgs {
     /// Campaign name (default: the latest campaign in the database).
     #[arg(long)]
     pub campaign: Option<String>,
+    /// Analyse only this variant (its label, e.g. "dt_factor=0.02"; default: every variant).
+    #[arg(long)]
+    pub variant: Option<String>,
     /// Reference rate of Δp (default: v3, or the slowest rate without v3).
     #[arg(long)]
     pub reference: Option<String>,
     /// Density window of the rate law and the coordination fit, e.g. 0.75,0.95
     /// (default: the upper half of the compression).
-    #[arg(long, value_delimiter = ',', num_args = 2)]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub window: Option<Vec<f64>>,
     /// Fix the exponent α of c_v = c₀ + k_v v^α instead of fitting it.
     #[arg(long)]
@@ -47,7 +52,10 @@ impl AnalyzeArgs {
     pub fn options(&self) -> anyhow::Result<AnalysisOptions> {
         let window = match &self.window {
             Some(w) if w.len() == 2 && w[0] < w[1] => Some([w[0], w[1]]),
-            Some(w) => anyhow::bail!("--window: expected two increasing densities, got {w:?}"),
+            Some(w) => anyhow::bail!(
+                "--window: expected two increasing densities separated by a comma (e.g. 0.75,0.95), got {}",
+                w.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",")
+            ),
             None => None,
         };
         if let Some(a) = self.alpha {
@@ -65,52 +73,172 @@ impl AnalyzeArgs {
     }
 }
 
-/// The campaign `campaign` (default: the latest) of an open database and its
-/// finished jobs; an error naming the database when there is nothing to `verb`.
-pub fn finished_jobs(
+/// A campaign of an open database and the finished jobs of its selected variants.
+pub struct Selection {
+    pub campaign: StoredCampaign,
+    /// (variant, its data), in the spec's order; only variants with finished jobs.
+    pub variants: Vec<(Variant, CampaignData)>,
+    /// Variants left out because none of their jobs has finished.
+    pub empty: Vec<String>,
+}
+
+/// "dt_factor=0.02", or "(no axes)" for the single variant of a spec without axes.
+pub fn variant_name(label: &str) -> String {
+    if label.is_empty() {
+        "(no axes)".into()
+    } else {
+        format!("{label:?}")
+    }
+}
+
+/// The campaign `campaign` (default: the latest) and its variant `variant`
+/// (default: all of them) with their finished jobs; an error naming the
+/// database, and the valid names, when there is nothing to `verb`.
+pub fn select(
     store: &Store,
     campaign: Option<&str>,
+    variant: Option<&str>,
     verb: &str,
-) -> anyhow::Result<(i64, crate::analysis::data::CampaignData)> {
+) -> anyhow::Result<Selection> {
     let db = store.path();
-    let (id, name) = store
-        .find_campaign(campaign)?
-        .with_context(|| match campaign {
-            Some(c) => format!("{}: no campaign named {c:?}", db.display()),
-            None => format!(
+    let Some((id, name)) = store.find_campaign(campaign)? else {
+        match campaign {
+            Some(c) => {
+                let names = store.campaign_names()?;
+                anyhow::bail!(
+                    "{}: --campaign: no campaign named {c:?} (campaigns: {})",
+                    db.display(),
+                    if names.is_empty() {
+                        "none yet".into()
+                    } else {
+                        names.join(", ")
+                    }
+                )
+            }
+            None => anyhow::bail!(
                 "{}: no campaign yet (run `sweep run SPEC` first)",
                 db.display()
             ),
-        })?;
-    let data = store.campaign_data(id)?;
-    if data.rates.iter().all(|r| r.jobs.is_empty()) {
+        }
+    };
+    let stored = store.stored_campaign(id)?;
+    let chosen: Vec<&Variant> = match variant {
+        None => stored.variants.iter().collect(),
+        Some(label) => match stored.variants.iter().find(|v| v.label == label) {
+            Some(v) => vec![v],
+            None => anyhow::bail!(
+                "--variant: campaign {name} has no variant {label:?} (variants: {})",
+                stored
+                    .variants
+                    .iter()
+                    .map(|v| variant_name(&v.label))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        },
+    };
+    let mut variants = Vec::new();
+    let mut empty = Vec::new();
+    for v in chosen {
+        let data = store.campaign_data(&stored, v)?;
+        if data.rates.iter().all(|r| r.jobs.is_empty()) {
+            empty.push(v.label.clone());
+        } else {
+            variants.push((v.clone(), data));
+        }
+    }
+    if variants.is_empty() {
+        let what = match variant {
+            Some(v) => format!("variant {} of campaign {name}", variant_name(v)),
+            None => format!("campaign {name}"),
+        };
         anyhow::bail!(
-            "{}: campaign {name} has no finished job yet: nothing to {verb}",
+            "{}: {what} has no finished job yet: nothing to {verb}",
             db.display()
         );
     }
-    Ok((id, data))
+    Ok(Selection {
+        campaign: stored,
+        variants,
+        empty,
+    })
 }
 
-/// Run the analysis of a campaign in `db` and store it; returns the report.
+/// Run the analysis of the selected variants of a campaign in `db` and store
+/// it (under the database's lock, so it never races a running `sweep run`'s
+/// writer); returns (variant label, report) in the spec's order.
 pub fn analyze_db(
     db: &std::path::Path,
     campaign: Option<&str>,
+    variant: Option<&str>,
     options: &AnalysisOptions,
-) -> anyhow::Result<AnalysisReport> {
-    let mut store = Store::open(db)?;
-    let (id, data) = finished_jobs(&store, campaign, "analyse")?;
-    let report = analysis::analyze(&data, options);
-    store.save_analysis(id, &report)?;
-    Ok(report)
+) -> anyhow::Result<Vec<(String, AnalysisReport)>> {
+    let mut results = super::ResultsStore::open(db)?;
+    let selection = select(results.store(), campaign, variant, "analyse")?;
+    if let Some(r) = &options.reference {
+        let rates: Vec<&str> = selection
+            .campaign
+            .spec
+            .rates
+            .iter()
+            .map(|x| x.name.as_str())
+            .collect();
+        if !rates.contains(&r.as_str()) {
+            anyhow::bail!(
+                "--reference: campaign {} has no rate {r:?} (rates: {})",
+                selection.campaign.name,
+                rates.join(", ")
+            );
+        }
+    }
+    let mut out = Vec::new();
+    for (v, data) in &selection.variants {
+        out.push((v.label.clone(), analysis::analyze(data, options)));
+    }
+    results.save("analyze", selection.campaign.id, "the analysis", |store| {
+        for (label, report) in &out {
+            store.save_analysis(selection.campaign.id, label, report)?;
+        }
+        Ok(())
+    })?;
+    for label in &selection.empty {
+        errln!(
+            "note: variant {} has no finished job yet: not analysed",
+            variant_name(label)
+        );
+    }
+    Ok(out)
 }
 
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
-    let db = super::campaign::resolve_db(&args.db)?;
-    let report = analyze_db(&db, args.campaign.as_deref(), &args.options()?)?;
+    let db = super::resolve_db(&args.db)?;
+    let reports = analyze_db(
+        &db,
+        args.campaign.as_deref(),
+        args.variant.as_deref(),
+        &args.options()?,
+    )?;
     match args.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&report)?),
-        Format::Table => print!("{}", render(&report)),
+        Format::Json
+            if reports.len() == 1 && (args.variant.is_some() || reports[0].0.is_empty()) =>
+        {
+            outln!("{}", serde_json::to_string_pretty(&reports[0].1)?)
+        }
+        Format::Json => {
+            let all: Vec<&AnalysisReport> = reports.iter().map(|(_, r)| r).collect();
+            outln!("{}", serde_json::to_string_pretty(&all)?)
+        }
+        Format::Table => {
+            for (k, (label, report)) in reports.iter().enumerate() {
+                if !label.is_empty() {
+                    if k > 0 {
+                        outln!();
+                    }
+                    outln!("=== variant {label}");
+                }
+                out!("{}", render(report));
+            }
+        }
     }
     Ok(())
 }
@@ -135,6 +263,15 @@ fn pm(v: f64, e: f64, boot: f64) -> String {
         s.push_str(&format!(" [{boot:.d$}]"));
     }
     s
+}
+
+/// "AICc = 12.34", or "AIC = 5.67 (AICc undefined)".
+fn criterion_value(g: &analysis::ratelaw::Goodness) -> String {
+    if g.aicc.is_finite() {
+        format!("AICc = {:.2}", g.aicc)
+    } else {
+        format!("AIC = {:.2} (AICc undefined)", g.aic)
+    }
 }
 
 /// The tables of a report, as text.
@@ -246,8 +383,14 @@ pub fn render(r: &AnalysisReport) -> String {
             );
             let _ = writeln!(
                 o,
-                "  power law: χ² = {:.4e}, AICc = {:.2}; logarithmic c_v = K ln(v/v_ref): K = {}, χ² = {:.4e}, AICc = {:.2}; preferred: {}",
-                law.goodness.chi2, law.goodness.aicc, pm(law.log_k, law.log_k_err, f64::NAN), law.log_goodness.chi2, law.log_goodness.aicc, l.preferred
+                "  power law: χ² = {:.4e}, {}; logarithmic c_v = K ln(v/v_ref): K = {}, χ² = {:.4e}, {}; preferred: {} (by {})",
+                law.goodness.chi2,
+                criterion_value(&law.goodness),
+                pm(law.log_k, law.log_k_err, f64::NAN),
+                law.log_goodness.chi2,
+                criterion_value(&law.log_goodness),
+                l.preferred,
+                if l.criterion.is_empty() { "AICc" } else { &l.criterion }
             );
             let _ = writeln!(o, "  dynamic − static pressure p(ρ, v) − p_stat(ρ), MPa:");
             let _ = writeln!(

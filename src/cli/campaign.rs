@@ -1,7 +1,7 @@
 //! `sweep plan`, `sweep run` and `sweep status`: campaigns from sweep specs.
 
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
@@ -9,22 +9,27 @@ use std::time::Duration;
 use anyhow::{bail, Context};
 use clap::Args;
 
+use super::{default_db, resolve_db, workers};
 use crate::engine::PhasePlan;
 use crate::runner::report::{human_duration, Reporter};
-use crate::runner::{self, calibrate, RunOptions};
-use crate::store::Store;
-use crate::sweep::Campaign;
+use crate::runner::{self, adaptive, calibrate, RunOptions};
+use crate::store::{JobStatus, Store};
+use crate::sweep::{Campaign, SeedSelection};
 
 #[derive(Debug, Args)]
 pub struct PlanArgs {
     /// The sweep spec (JSON), e.g. sweeps/paper.json.
     pub spec: PathBuf,
     /// Worker threads the estimate assumes (default: available cores).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
     pub jobs: Option<usize>,
     /// Skip the calibration run (no wall-time estimate).
     #[arg(long)]
     pub no_calibrate: bool,
+    /// Also show what remains to run against this database (jobs done there,
+    /// by this campaign or another that shares them, are not counted).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -35,10 +40,10 @@ pub struct RunArgs {
     #[arg(long)]
     pub db: Option<PathBuf>,
     /// Worker threads (default: available cores).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
     pub jobs: Option<usize>,
     /// Seconds of wall time between checkpoints of a running job.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, allow_hyphen_values = true)]
     pub checkpoint_every: f64,
     /// Run the failed jobs again.
     #[arg(long)]
@@ -52,119 +57,250 @@ pub struct StatusArgs {
     pub db: Option<PathBuf>,
 }
 
-/// `results/<stem>.sqlite` for a spec file.
-pub fn default_db(spec: &Path) -> PathBuf {
-    let stem = spec
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "campaign".into());
-    PathBuf::from("results").join(format!("{stem}.sqlite"))
+/// Print a spec's warnings to stderr.
+fn warn(campaign: &Campaign) {
+    for w in &campaign.warnings {
+        errln!("warning: {}: {w}", campaign.file.display());
+    }
 }
 
-/// The database given, or the most recently modified `results/*.sqlite`.
-pub fn resolve_db(db: &Option<PathBuf>) -> anyhow::Result<PathBuf> {
-    if let Some(db) = db {
-        return Ok(db.clone());
+/// The makespan of jobs of the given durations on `workers` workers, longest
+/// first (as `sweep run` orders them): LPT, within 4/3 of the best.
+pub fn makespan(durations: &[f64], workers: usize) -> f64 {
+    let mut sorted = durations.to_vec();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let mut load = vec![0.0f64; workers.max(1)];
+    for d in sorted {
+        let k = (0..load.len())
+            .min_by(|&a, &b| load[a].total_cmp(&load[b]))
+            .expect("one worker");
+        load[k] += d;
     }
-    let mut newest: Option<(std::time::SystemTime, PathBuf)> = None;
-    if let Ok(dir) = std::fs::read_dir("results") {
-        for entry in dir.flatten() {
-            let p = entry.path();
-            if p.extension().is_some_and(|e| e == "sqlite") {
-                let t = entry
-                    .metadata()
-                    .and_then(|m| m.modified())
-                    .unwrap_or(std::time::UNIX_EPOCH);
-                if newest.as_ref().is_none_or(|(n, _)| t > *n) {
-                    newest = Some((t, p));
-                }
+    load.into_iter().fold(0.0, f64::max)
+}
+
+/// What of `campaign` remains to run against the database `db`: per
+/// variant and rate, the jobs not done and their particle-steps (less what
+/// their checkpoints hold), and the wall time left (`job_seconds`: the
+/// calibrated estimate of each job, in campaign order, empty without one).
+fn remaining(
+    campaign: &Campaign,
+    db: &std::path::Path,
+    job_seconds: &[f64],
+    workers: usize,
+) -> anyhow::Result<()> {
+    let store = Store::open_read_only(db)?;
+    let progress = store.job_progress(campaign.jobs.iter().map(|j| j.id.as_str()))?;
+    outln!("left to run against {}:", db.display());
+    let mut left_seconds = Vec::new();
+    let (mut jobs_left, mut cost_left) = (0usize, 0.0);
+    let mut rows: Vec<(String, String, usize, usize, f64)> = Vec::new();
+    for (k, job) in campaign.jobs.iter().enumerate() {
+        let fraction_left = match progress.get(&job.id) {
+            Some((JobStatus::Done, _)) => 0.0,
+            Some((_, steps)) => 1.0 - *steps as f64 / job.total_steps.max(1) as f64,
+            None => 1.0,
+        };
+        let at = match rows
+            .iter()
+            .position(|r| r.0 == job.variant && r.1 == job.rate)
+        {
+            Some(at) => at,
+            None => {
+                rows.push((job.variant.clone(), job.rate.clone(), 0, 0, 0.0));
+                rows.len() - 1
+            }
+        };
+        rows[at].3 += 1;
+        if fraction_left > 0.0 {
+            rows[at].2 += 1;
+            rows[at].4 += job.cost * fraction_left;
+            jobs_left += 1;
+            cost_left += job.cost * fraction_left;
+            if let Some(s) = job_seconds.get(k) {
+                left_seconds.push(s * fraction_left);
             }
         }
     }
-    newest
-        .map(|(_, p)| p)
-        .context("no database: give --db PATH (none found in results/)")
-}
-
-fn workers(jobs: Option<usize>) -> anyhow::Result<usize> {
-    match jobs {
-        Some(0) => bail!("--jobs: must be at least 1, got 0"),
-        Some(n) => Ok(n),
-        None => Ok(runner::default_workers()),
+    for (variant, rate, left, all, cost) in &rows {
+        let head = if variant.is_empty() {
+            rate.clone()
+        } else {
+            format!("{variant} {rate}")
+        };
+        outln!("  {head}: {left} of {all} jobs, {cost:.4e} particle-steps");
     }
+    let wall = if left_seconds.is_empty() {
+        String::new()
+    } else {
+        format!(
+            ", about {} on {workers} worker(s)",
+            human_duration(makespan(&left_seconds, workers))
+        )
+    };
+    outln!(
+        "remaining: {jobs_left} of {} jobs, {cost_left:.4e} particle-steps{wall}",
+        campaign.jobs.len()
+    );
+    Ok(())
 }
 
 pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
     let campaign = Campaign::load(&args.spec)?;
+    warn(&campaign);
     let workers = workers(args.jobs)?;
     let spec = &campaign.spec;
-    println!(
-        "campaign {} ({}): {} jobs, N = {}",
+    let variants = campaign.variants.len();
+    outln!(
+        "campaign {} ({}): {} jobs{}, N = {}",
         spec.name,
         args.spec.display(),
         campaign.jobs.len(),
+        if variants > 1 {
+            format!(" in {variants} variants")
+        } else {
+            String::new()
+        },
         spec.particles
     );
     if !spec.description.is_empty() {
-        println!("{}", spec.description);
+        outln!("{}", spec.description);
     }
-    let calibration = if args.no_calibrate {
-        None
-    } else {
-        let first = &campaign.jobs[0].params;
-        Some(calibrate::calibrate(first).map_err(|e| anyhow::anyhow!("calibration: {e}"))?)
+    // One calibration per distinct speed-relevant scene (laws, N, skin), with
+    // the variants that share it.
+    let mut calibrations: Vec<(String, Vec<String>, calibrate::Calibration)> = Vec::new();
+    let mut calibration_of = |params: &crate::engine::JobParams,
+                              variant: &str|
+     -> anyhow::Result<Option<calibrate::Calibration>> {
+        if args.no_calibrate {
+            return Ok(None);
+        }
+        let key =
+            serde_json::to_string(&(&params.model.laws, params.particles, params.protocol.skin_d))?;
+        if let Some((_, variants, c)) = calibrations.iter_mut().find(|(k, _, _)| *k == key) {
+            if !variants.iter().any(|v| v == variant) {
+                variants.push(variant.to_string());
+            }
+            return Ok(Some(*c));
+        }
+        let c = calibrate::calibrate(params).map_err(|e| anyhow::anyhow!("calibration: {e}"))?;
+        calibrations.push((key, vec![variant.to_string()], c));
+        Ok(Some(c))
     };
-    println!(
-        "{:<8} {:>10} {:>11} {:>6} {:>13} {:>15} {:>11}",
-        "rate", "ε/step", "v (1/s)", "seeds", "steps/job", "particle-steps", "wall/job"
+    let label_width = campaign
+        .variants
+        .iter()
+        .map(|v| v.label.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(7);
+    let head = |w: usize| {
+        if variants > 1 {
+            format!("{:<w$} ", "variant")
+        } else {
+            String::new()
+        }
+    };
+    outln!(
+        "{}{:<8} {:>10} {:>11} {:>7} {:>13} {:>15} {:>11}",
+        head(label_width),
+        "rate",
+        "ε/step",
+        "v (1/s)",
+        "seeds",
+        "steps/job",
+        "particle-steps",
+        "wall/job"
     );
     let mut job_seconds = Vec::new();
-    for rate in &spec.rates {
-        let jobs: Vec<_> = campaign
-            .jobs
-            .iter()
-            .filter(|j| j.rate == rate.name)
-            .collect();
-        let first = jobs[0];
-        let plan = PhasePlan::of(&first.params)?;
-        let dt_s = first.params.protocol.dt_factor
-            * crate::engine::units::Units::of(&first.params.model.material).time_s;
-        let cost: f64 = jobs.iter().map(|j| j.cost).sum();
-        let wall = calibration.map(|c| c.job_seconds(&first.params, &plan));
-        if let Some(w) = wall {
-            job_seconds.extend(std::iter::repeat_n(w, jobs.len()));
+    let mut adaptive_rates = Vec::new();
+    for variant in &campaign.variants {
+        for rate in &spec.rates {
+            let jobs: Vec<_> = campaign
+                .jobs
+                .iter()
+                .filter(|j| j.rate == rate.name && j.variant == variant.label)
+                .collect();
+            let first = jobs[0];
+            let plan = PhasePlan::of(&first.params)?;
+            let dt_s = first.params.protocol.dt_factor
+                * crate::engine::units::Units::of(&first.params.model.material).time_s;
+            let cost: f64 = jobs.iter().map(|j| j.cost).sum();
+            let wall = calibration_of(&first.params, &variant.label)?
+                .map(|c| c.job_seconds(&first.params, &plan));
+            if let Some(w) = wall {
+                job_seconds.extend(std::iter::repeat_n(w, jobs.len()));
+            }
+            let seeds = match &rate.seeds {
+                SeedSelection::Adaptive(a) => {
+                    if variant.index == 0 {
+                        adaptive_rates.push((rate.name.clone(), a.clone()));
+                    }
+                    format!("{}..{}", a.min, a.max)
+                }
+                _ => jobs.len().to_string(),
+            };
+            outln!(
+                "{}{:<8} {:>10.3e} {:>11.3e} {:>7} {:>13} {:>15.4e} {:>11}",
+                if variants > 1 {
+                    format!("{:<label_width$} ", variant.label)
+                } else {
+                    String::new()
+                },
+                rate.name,
+                first.params.strain_per_step,
+                2.0 * first.params.strain_per_step / dt_s,
+                seeds,
+                first.total_steps,
+                cost,
+                wall.map_or("-".into(), human_duration)
+            );
         }
-        println!(
-            "{:<8} {:>10.3e} {:>11.3e} {:>6} {:>13} {:>15.4e} {:>11}",
-            rate.name,
-            first.params.strain_per_step,
-            2.0 * first.params.strain_per_step / dt_s,
-            jobs.len(),
-            first.total_steps,
-            cost,
-            wall.map_or("-".into(), human_duration)
+    }
+    outln!(
+        "total: {} jobs, {:.4e} particle-steps{}",
+        campaign.jobs.len(),
+        campaign.cost(),
+        if adaptive_rates.is_empty() {
+            String::new()
+        } else {
+            " (adaptive rates at their minimum)".into()
+        }
+    );
+    for (rate, a) in &adaptive_rates {
+        outln!(
+            "{rate}: adaptive seeds: {} to {} in batches of {}, until the standard error of {} is at most {}",
+            a.min,
+            a.max,
+            a.batch(),
+            a.observable,
+            a.until_sem_mpa
         );
     }
-    println!(
-        "total: {} jobs, {:.4e} particle-steps",
-        campaign.jobs.len(),
-        campaign.cost()
-    );
-    if let Some(c) = calibration {
-        let total: f64 = job_seconds.iter().sum();
+    if let Some(db) = &args.db {
+        remaining(&campaign, db, &job_seconds, workers)?;
+    }
+    if !calibrations.is_empty() {
         let longest = job_seconds.iter().cloned().fold(0.0, f64::max);
-        let makespan = (total / workers as f64).max(longest);
-        println!(
-            "calibration on this machine: {:.1} ns per particle-step at density {}, {:.1} at {}",
-            c.low_density_ns,
-            spec.protocol.initial_density,
-            c.high_density_ns,
-            spec.protocol.target_density
-        );
-        println!(
-            "estimated wall time on {workers} worker(s): {} (longest job {})",
-            human_duration(makespan),
-            human_duration(longest)
+        for (_, variants, c) in &calibrations {
+            let label = if calibrations.len() > 1 {
+                format!(" ({})", variants.join(", "))
+            } else {
+                String::new()
+            };
+            outln!(
+                "calibration on this machine{label}: {:.1} ns per particle-step at density {}, {:.1} at {}",
+                c.low_density_ns,
+                spec.protocol.initial_density,
+                c.high_density_ns,
+                spec.protocol.target_density
+            );
+        }
+        outln!(
+            "estimated wall time on {workers} worker(s): {} (longest job {}, {} of computing)",
+            human_duration(makespan(&job_seconds, workers)),
+            human_duration(longest),
+            human_duration(job_seconds.iter().sum())
         );
     }
     Ok(())
@@ -172,6 +308,7 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
 
 pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
     let campaign = Campaign::load(&args.spec)?;
+    warn(&campaign);
     let db = args.db.clone().unwrap_or_else(|| default_db(&args.spec));
     if !(args.checkpoint_every > 0.0 && args.checkpoint_every.is_finite()) {
         bail!(
@@ -179,10 +316,21 @@ pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
             args.checkpoint_every
         );
     }
+    let pool = workers(args.jobs)?;
+    let invocation = crate::provenance::Invocation::current(pool);
+    if let Some(dir) = db.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create its folder", db.display()))?;
+    }
+    let log = runner::log::CampaignLog::open(&db);
+    if let Some(log) = &log {
+        log.line(&invocation.describe());
+    }
     let options = RunOptions {
-        workers: workers(args.jobs)?,
+        workers: pool,
         checkpoint_every: Duration::from_secs_f64(args.checkpoint_every),
         retry_failed: args.retry_failed,
+        invocation: Some(invocation),
     };
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -190,19 +338,28 @@ pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
         // First Ctrl-C or SIGTERM: checkpoint and stop; the second: exit at once.
         ctrlc::set_handler(move || {
             if stop.swap(true, Ordering::SeqCst) {
-                eprintln!(
-                    "\nsecond interrupt: exiting now (work since the last checkpoints is lost)"
-                );
+                errln!("\nsecond interrupt: exiting now (work since the last checkpoints is lost)");
                 std::process::exit(130);
             }
-            eprintln!("\ninterrupt: checkpointing running jobs (Ctrl-C again to exit at once)");
+            errln!("\ninterrupt: checkpointing running jobs (Ctrl-C again to exit at once)");
         })
         .context("cannot install the interrupt handler")?;
     }
-    let mut reporter = Reporter::new(&campaign, std::io::stderr().is_terminal());
+    let mut reporter = Reporter::new(
+        &campaign,
+        std::io::stderr().is_terminal(),
+        runner::log::CampaignLog::open(&db),
+    );
     let report = runner::run_campaign(&db, &campaign, &options, stop.clone(), &mut |ev| {
         reporter.handle(ev)
     })?;
+    // The closing lines go to stderr and to the campaign's log.
+    let say = |text: String| {
+        if let Some(log) = &log {
+            log.line(&text);
+        }
+        errln!("{text}");
+    };
     let command = format!(
         "sweep run {}{}",
         args.spec.display(),
@@ -211,74 +368,155 @@ pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
             .map(|d| format!(" --db {}", d.display()))
             .unwrap_or_default()
     );
-    eprintln!(
-        "{}: {} finished, {} failed, {} interrupted in this run; {} of {} jobs were already done ({})",
+    say(format!(
+        "{}: {} finished, {} failed, {} interrupted in this run; {} of {} jobs were already done{} ({})",
         campaign.spec.name,
         report.finished,
         report.failed.len(),
         report.interrupted,
         report.already_done,
         report.jobs,
+        if report.added > 0 {
+            format!("; {} added by adaptive seeds", report.added)
+        } else {
+            String::new()
+        },
         db.display()
-    );
+    ));
     let o = &report.overhead;
     if o.worker_seconds > 0.0 {
-        eprintln!(
+        say(format!(
             "time: {} wall; workers {} in jobs, of which {:.2}% checkpoints and events; writer {:.2}% of wall in SQLite",
             human_duration(o.wall_seconds),
             human_duration(o.worker_seconds),
             100.0 * o.worker_overhead_seconds / o.worker_seconds,
             100.0 * o.writer_seconds / o.wall_seconds.max(1e-9)
-        );
+        ));
     }
     if stop.load(Ordering::SeqCst) {
-        eprintln!("stopped: run `{command}` again to resume");
-        return Ok(std::process::ExitCode::from(130));
+        say(format!("stopped: run `{command}` again to resume"));
+        return Ok(std::process::ExitCode::from(super::EXIT_INTERRUPTED));
     }
     if !report.failed.is_empty() || report.skipped_failed > 0 {
-        for (rate, seed, error) in &report.failed {
-            eprintln!("  failed: {rate} seed {seed}: {error}");
+        for (job, error) in &report.failed {
+            say(format!("  failed: {job}: {error}"));
         }
-        eprintln!(
+        say(format!(
             "{} job(s) failed: `sweep status --db {}` lists them, `{command} --retry-failed` runs them again",
             report.failed.len() + report.skipped_failed,
             db.display()
-        );
-        return Ok(std::process::ExitCode::FAILURE);
+        ));
+        return Ok(std::process::ExitCode::from(super::EXIT_JOBS_FAILED));
     }
     Ok(std::process::ExitCode::SUCCESS)
+}
+
+/// Time left: the unfinished jobs' remaining work at the speed measured for
+/// their variant and rate (else the campaign's), run longest first on
+/// `workers` workers; and the longest remaining job, which no pool can
+/// shorten: (makespan, longest, its label). None before anything is measured.
+fn eta(rows: &[crate::store::JobRow], workers: usize) -> Option<(f64, f64, String)> {
+    let done_work = |r: &crate::store::JobRow| {
+        if r.status == JobStatus::Done {
+            r.cost
+        } else {
+            r.cost * r.steps as f64 / r.total_steps.max(1) as f64
+        }
+    };
+    let speed = |pick: &dyn Fn(&crate::store::JobRow) -> bool| {
+        let (w, c) = rows
+            .iter()
+            .filter(|r| pick(r))
+            .fold((0.0, 0.0), |(w, c), r| {
+                (w + r.wall_seconds, c + done_work(r))
+            });
+        (w > 0.0 && c > 0.0).then(|| w / c)
+    };
+    let overall = speed(&|_| true)?;
+    let mut left = Vec::new();
+    for r in rows
+        .iter()
+        .filter(|r| matches!(r.status, JobStatus::Pending | JobStatus::Running))
+    {
+        let per = speed(&|o| o.variant == r.variant && o.rate == r.rate).unwrap_or(overall);
+        let label = if r.variant.is_empty() {
+            format!("{} seed {}", r.rate, r.seed)
+        } else {
+            format!("[{}] {} seed {}", r.variant, r.rate, r.seed)
+        };
+        left.push(((r.cost - done_work(r)) * per, label));
+    }
+    let (longest, label) = left
+        .iter()
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .cloned()
+        .unwrap_or((0.0, String::new()));
+    let durations: Vec<f64> = left.iter().map(|l| l.0).collect();
+    Some((makespan(&durations, workers), longest, label))
 }
 
 pub fn status(args: &StatusArgs) -> anyhow::Result<()> {
     let db = resolve_db(&args.db)?;
     let store = Store::open_read_only(&db)?;
-    let campaigns: Vec<(i64, String, String)> = {
-        let mut st = store
-            .connection()
-            .prepare("SELECT id, name, spec_path FROM campaigns ORDER BY id")?;
-        let rows = st.query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))?;
-        rows.collect::<Result<_, _>>()?
-    };
+    let campaigns = store.current_campaigns()?;
     if campaigns.is_empty() {
-        println!("{}: no campaign yet", db.display());
+        outln!("{}: no campaign yet", db.display());
         return Ok(());
     }
     let cores = runner::default_workers() as f64;
-    for (id, name, spec_path) in campaigns {
-        let progress = store.progress(id)?;
+    for c in campaigns {
+        let progress = store.progress(c.id)?;
         let jobs: u64 = progress.iter().map(|p| p.jobs).sum();
-        println!(
-            "campaign {name} ({spec_path}), {jobs} jobs, {}",
-            db.display()
+        let variants = store.variants(c.id)?;
+        outln!(
+            "campaign {} ({}), {jobs} jobs{}, {}{}",
+            c.name,
+            c.spec_path,
+            if variants.len() > 1 {
+                format!(" in {} variants", variants.len())
+            } else {
+                String::new()
+            },
+            db.display(),
+            if c.older_revisions > 0 {
+                format!(
+                    " (current spec; {} earlier revision(s) of it are not counted)",
+                    c.older_revisions
+                )
+            } else {
+                String::new()
+            }
         );
-        println!(
-            "{:<8} {:>6} {:>6} {:>8} {:>8} {:>7} {:>10}",
-            "rate", "jobs", "done", "running", "pending", "failed", "work done"
+        let with_variants = progress.iter().any(|p| !p.variant.is_empty());
+        let width = progress
+            .iter()
+            .map(|p| p.variant.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max(7);
+        let variant_cell = |v: &str| {
+            if with_variants {
+                format!("{v:<width$} ")
+            } else {
+                String::new()
+            }
+        };
+        outln!(
+            "{}{:<8} {:>6} {:>6} {:>8} {:>8} {:>7} {:>10}",
+            variant_cell("variant"),
+            "rate",
+            "jobs",
+            "done",
+            "running",
+            "pending",
+            "failed",
+            "work done"
         );
         let (mut cost, mut cost_done) = (0.0, 0.0);
         for p in &progress {
-            println!(
-                "{:<8} {:>6} {:>6} {:>8} {:>8} {:>7} {:>9.1}%",
+            outln!(
+                "{}{:<8} {:>6} {:>6} {:>8} {:>8} {:>7} {:>9.1}%",
+                variant_cell(&p.variant),
                 p.rate,
                 p.jobs,
                 p.done,
@@ -291,32 +529,77 @@ pub fn status(args: &StatusArgs) -> anyhow::Result<()> {
             cost_done += p.cost_done;
         }
         let wall: f64 = progress.iter().map(|p| p.wall_seconds).sum();
-        let eta = if cost_done > 0.0 && wall > 0.0 {
-            human_duration((cost - cost_done) * wall / cost_done / cores)
-        } else {
-            "unknown (nothing measured yet)".into()
-        };
-        println!(
-            "work done {:.1}% ({:.3e} of {:.3e} particle-steps), {} of computing so far, ETA {} on {} cores",
+        let rows = store.jobs(c.id)?;
+        let running: Vec<&crate::store::JobRow> = rows
+            .iter()
+            .filter(|r| r.status == JobStatus::Running)
+            .collect();
+        let holder = crate::runner::lock::CampaignLock::holder(&db);
+        let eta = eta(&rows, cores as usize);
+        outln!(
+            "work done {:.1}% ({:.3e} of {:.3e} particle-steps), {} of computing so far",
             100.0 * cost_done / cost.max(1.0),
             cost_done,
             cost,
-            human_duration(wall),
-            eta,
-            cores
+            human_duration(wall)
         );
-        let failures: Vec<_> = store
-            .jobs(id)?
+        match (&holder, running.is_empty()) {
+            (None, false) => {
+                outln!(
+                    "interrupted: {} job(s) were running when the campaign stopped, and no `sweep run` holds {} now; \
+                     run `sweep run {} --db {}` to resume them from their last checkpoints",
+                    running.len(),
+                    db.display(),
+                    c.spec_path,
+                    db.display()
+                );
+            }
+            (Some(pid), _) => {
+                outln!("running: `sweep run` (pid {pid}) is writing to this database")
+            }
+            (None, true) => {}
+        }
+        match eta {
+            Some((seconds, longest, label)) if cost_done < cost => outln!(
+                "ETA {} on {cores} worker(s), longest job first{}; the longest remaining job ({label}) needs {}",
+                human_duration(seconds),
+                if holder.is_none() { ", once resumed" } else { "" },
+                human_duration(longest)
+            ),
+            None if cost_done < cost => outln!("ETA unknown (nothing measured yet)"),
+            _ => {}
+        }
+        if let Ok(spec) = serde_json::from_str::<crate::sweep::SweepSpec>(&c.resolved_json) {
+            if let Ok(campaign) = Campaign::from_spec(
+                std::path::Path::new(&c.spec_path),
+                c.resolved_json.clone(),
+                spec,
+            ) {
+                for g in adaptive::groups(&campaign) {
+                    let members: Vec<(String, u64)> = rows
+                        .iter()
+                        .filter(|r| g.holds_job(&campaign, &r.variant, &r.rate))
+                        .map(|r| (r.id.clone(), r.seed))
+                        .collect();
+                    let e = g.evaluate_members(&store, &campaign, &members)?;
+                    outln!("{}", g.describe(&campaign, &e));
+                }
+            }
+        }
+        let failures: Vec<_> = rows
             .into_iter()
-            .filter(|j| j.status == "failed")
+            .filter(|j| j.status == JobStatus::Failed)
             .collect();
         if !failures.is_empty() {
-            println!("failures:");
+            outln!("failures:");
             for j in failures {
-                println!(
-                    "  {} seed {} (job {}, {} attempt(s)): {}",
-                    j.rate,
-                    j.seed,
+                let label = if j.variant.is_empty() {
+                    format!("{} seed {}", j.rate, j.seed)
+                } else {
+                    format!("[{}] {} seed {}", j.variant, j.rate, j.seed)
+                };
+                outln!(
+                    "  {label} (job {}, {} attempt(s)): {}",
                     &j.id[..12],
                     j.attempts,
                     j.error.unwrap_or_default()

@@ -1,13 +1,47 @@
 //! Command-line interface: clap arguments (validation only) turned into
 //! resolved settings for the library.
+//!
+//! Output goes through `outln!`/`out!` (stdout) and `errln!` (stderr) rather
+//! than `println!`: a closed stdout (`sweep query … | head`) is an error that
+//! `main` turns into a quiet exit, and a closed stderr (`sweep run … 2>&1 |
+//! head -1`) loses the message and nothing else, so a campaign never dies of
+//! its log (its log file keeps every line).
+
+/// `println!` to stdout that returns a write error (a closed pipe) to the caller.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)?;
+    }};
+}
+
+/// `print!` to stdout that returns a write error (a closed pipe) to the caller.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*)?;
+    }};
+}
+
+/// `eprintln!` that never fails: a closed stderr loses the line, nothing else.
+macro_rules! errln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
 
 pub mod analyze;
 pub mod campaign;
+pub mod compare;
 pub mod plot;
 pub mod query;
 pub mod simulate;
 pub mod structure;
 
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context};
 use clap::{Parser, Subcommand};
 
 /// Parameter sweeps of 2D granular-dynamics compaction of nanopowders.
@@ -35,9 +69,19 @@ pub enum Command {
     Analyze(analyze::AnalyzeArgs),
     /// Draw the study's six figures from a campaign's analysis.
     Plot(plot::PlotArgs),
+    /// Compare every variant of a campaign with a reference variant: the
+    /// difference of each observable, an equivalence verdict, and the cost.
+    Compare(compare::CompareArgs),
     /// Write a job's initial structure (LAMMPS data file or CSV).
     Structure(structure::StructureArgs),
 }
+
+/// Exit status of a `sweep run` that finished with some jobs failed (the
+/// others are done). Errors that stop a command exit with 1, usage errors
+/// with 2 (clap), an interrupted run with 130.
+pub const EXIT_JOBS_FAILED: u8 = 3;
+/// Exit status of an interrupted run (Ctrl-C, SIGTERM), after checkpointing.
+pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// Run the parsed command and decide the exit code.
 pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
@@ -50,6 +94,129 @@ pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Query(args) => ok(query::run(&args)),
         Command::Analyze(args) => ok(analyze::run(&args)),
         Command::Plot(args) => ok(plot::run(&args)),
+        Command::Compare(args) => ok(compare::run(&args)),
         Command::Structure(args) => ok(structure::run(&args)),
     }
+}
+
+/// `results/<stem>.sqlite` for a spec file.
+pub fn default_db(spec: &Path) -> PathBuf {
+    let stem = spec
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "campaign".into());
+    PathBuf::from("results").join(format!("{stem}.sqlite"))
+}
+
+/// The database given, or the most recently modified `results/*.sqlite`.
+pub fn resolve_db(db: &Option<PathBuf>) -> anyhow::Result<PathBuf> {
+    if let Some(db) = db {
+        return Ok(db.clone());
+    }
+    let mut newest: Option<(std::time::SystemTime, PathBuf)> = None;
+    if let Ok(dir) = std::fs::read_dir("results") {
+        for entry in dir.flatten() {
+            let p = entry.path();
+            if p.extension().is_some_and(|e| e == "sqlite") {
+                let t = entry
+                    .metadata()
+                    .and_then(|m| m.modified())
+                    .unwrap_or(std::time::UNIX_EPOCH);
+                if newest.as_ref().is_none_or(|(n, _)| t > *n) {
+                    newest = Some((t, p));
+                }
+            }
+        }
+    }
+    newest
+        .map(|(_, p)| p)
+        .context("no database: give --db PATH (none found in results/)")
+}
+
+/// The pool size: `--jobs N`, or the available cores.
+pub fn workers(jobs: Option<usize>) -> anyhow::Result<usize> {
+    match jobs {
+        Some(0) => bail!("--jobs: must be at least 1, got 0"),
+        Some(n) => Ok(n),
+        None => Ok(crate::runner::default_workers()),
+    }
+}
+
+/// A database opened to store derived results (analyses, comparisons).
+pub enum ResultsStore {
+    /// Under the database's lock: read and store.
+    Write(crate::store::Store, crate::runner::lock::CampaignLock),
+    /// A `sweep run` (this pid) holds the lock: read only, store nothing.
+    ReadOnly(crate::store::Store, String),
+}
+
+impl ResultsStore {
+    /// Take the database's lock to store results (so that they never race
+    /// a running `sweep run`'s writer), or open it read-only while a run
+    /// holds it.
+    pub fn open(db: &Path) -> anyhow::Result<ResultsStore> {
+        use crate::runner::lock::{CampaignLock, LockError};
+        if !db.exists() {
+            // Say so (open would create an empty database).
+            crate::store::Store::open_read_only(db)?;
+        }
+        match CampaignLock::acquire(db) {
+            Ok(lock) => Ok(ResultsStore::Write(crate::store::Store::open(db)?, lock)),
+            Err(LockError::Busy { pid, .. }) => Ok(ResultsStore::ReadOnly(
+                crate::store::Store::open_read_only(db)?,
+                pid,
+            )),
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    pub fn store(&self) -> &crate::store::Store {
+        match self {
+            ResultsStore::Write(s, _) | ResultsStore::ReadOnly(s, _) => s,
+        }
+    }
+
+    /// Store with `save` (recording the invocation of `command` for the
+    /// campaign, in the table and the log), or say why nothing was stored.
+    pub fn save(
+        &mut self,
+        command: &str,
+        campaign_id: i64,
+        what: &str,
+        save: impl FnOnce(&mut crate::store::Store) -> Result<(), crate::store::StoreError>,
+    ) -> anyhow::Result<()> {
+        match self {
+            ResultsStore::Write(s, _) => {
+                save(s)?;
+                let inv = crate::provenance::Invocation::current(0);
+                s.record_invocation(Some(campaign_id), command, &inv)?;
+                if let Some(log) = crate::runner::log::CampaignLog::open(s.path()) {
+                    log.line(&format!("{} (stored {what})", inv.describe()));
+                }
+                Ok(())
+            }
+            ResultsStore::ReadOnly(s, pid) => {
+                errln!(
+                    "note: {what} not stored: `sweep run` (pid {pid}) is writing to {}; run this again once it has finished to store it",
+                    s.path().display()
+                );
+                Ok(())
+            }
+        }
+    }
+}
+
+/// clap's parser of a whole number, in the user's terms ("-5" is a value to
+/// reject with a reason, not an unknown option).
+pub fn whole_number(text: &str) -> Result<usize, String> {
+    text.trim()
+        .parse::<usize>()
+        .map_err(|_| format!("must be a whole number >= 0, got {text:?}"))
+}
+
+/// clap's parser of a seed: a whole number >= 0.
+pub fn seed_number(text: &str) -> Result<u64, String> {
+    text.trim()
+        .parse::<u64>()
+        .map_err(|_| format!("must be a seed, a whole number >= 0, got {text:?}"))
 }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use crate::analysis::{self, AnalysisOptions};
+use crate::analysis::{self, AnalysisOptions, AnalysisReport};
 use crate::plot::{self, Format, PlotOptions};
 use crate::store::Store;
 
@@ -22,6 +22,10 @@ pub struct PlotArgs {
     /// Campaign name (default: the latest campaign in the database).
     #[arg(long)]
     pub campaign: Option<String>,
+    /// The variant to draw (its label; default: the campaign's reference
+    /// variant, the first value of every axis).
+    #[arg(long)]
+    pub variant: Option<String>,
     /// Directory for the figures (created if missing).
     #[arg(long, default_value = "figures")]
     pub out: PathBuf,
@@ -39,12 +43,39 @@ pub struct PlotArgs {
 }
 
 pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
-    let db = super::campaign::resolve_db(&args.db)?;
-    let (data, stored) = {
-        let store = Store::open(&db)?;
-        let (id, data) = super::analyze::finished_jobs(&store, args.campaign.as_deref(), "plot")?;
-        let stored = store.analysis_report(id);
-        (data, stored)
+    let db = super::resolve_db(&args.db)?;
+    let (label, data, stored) = {
+        let store = Store::open_read_only(&db)?;
+        let variant = match &args.variant {
+            Some(v) => Some(v.clone()),
+            None => {
+                // The reference variant: the spec's, else the first.
+                let Some((id, _)) = store.find_campaign(args.campaign.as_deref())? else {
+                    // select() says what is missing.
+                    super::analyze::select(&store, args.campaign.as_deref(), None, "plot")?;
+                    unreachable!("select fails without a campaign")
+                };
+                let c = store.stored_campaign(id)?;
+                let reference = c
+                    .spec
+                    .compare
+                    .reference
+                    .clone()
+                    .unwrap_or_else(|| c.variants[0].label.clone());
+                if c.variants.len() > 1 {
+                    errln!(
+                        "drawing variant {reference:?}, the reference of {} variants (--variant draws another)",
+                        c.variants.len()
+                    );
+                }
+                Some(reference)
+            }
+        };
+        let mut selection =
+            super::analyze::select(&store, args.campaign.as_deref(), variant.as_deref(), "plot")?;
+        let (v, data) = selection.variants.remove(0);
+        let stored = store.analysis_report(selection.campaign.id, &v.label);
+        (v.label, data, stored)
     };
     if let Some(rate) = &args.rate {
         match data.rates.iter().find(|r| &r.name == rate) {
@@ -62,33 +93,31 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
             Some(_) => {}
         }
     }
+    let analyze_again = |options: &AnalysisOptions| -> anyhow::Result<AnalysisReport> {
+        let mut reports =
+            super::analyze::analyze_db(&db, Some(data.campaign.as_str()), Some(&label), options)?;
+        Ok(reports.remove(0).1)
+    };
     let report = match stored {
         Ok(Some(report)) if !args.reanalyze => {
             let done_now: usize = data.rates.iter().map(|r| r.jobs.len()).sum();
             let done_then: usize = report.rates.iter().map(|r| r.jobs_done).sum();
             if done_now != done_then {
-                eprintln!(
+                errln!(
                     "warning: the stored analysis covers {done_then} finished jobs, the database now has {done_now}: \
                      figure 1 shows them all, the others the stored analysis (run `sweep analyze` or pass --reanalyze)"
                 );
             }
             report
         }
-        Ok(stored) => {
-            let options = stored.map(|r| r.options).unwrap_or_default();
-            super::analyze::analyze_db(&db, Some(data.campaign.as_str()), &options)?
-        }
+        Ok(stored) => analyze_again(&stored.map(|r| r.options).unwrap_or_default())?,
         Err(e) if args.reanalyze => {
-            eprintln!("warning: {e}; analysing again with the default options");
-            super::analyze::analyze_db(
-                &db,
-                Some(data.campaign.as_str()),
-                &AnalysisOptions::default(),
-            )?
+            errln!("warning: {e}; analysing again with the default options");
+            analyze_again(&AnalysisOptions::default())?
         }
         Err(e) => {
             // Not fatal, and the stored analysis is left as it is.
-            eprintln!(
+            errln!(
                 "warning: {e}; drawing from a fresh analysis with the default options (not stored; \
                  --reanalyze stores it)"
             );
@@ -104,7 +133,7 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
         ..PlotOptions::default()
     };
     for path in plot::draw_all_with(&report, &data, &args.out, format, &options)? {
-        println!("{}", path.display());
+        outln!("{}", path.display());
     }
     Ok(())
 }

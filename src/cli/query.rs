@@ -58,14 +58,26 @@ fn csv_field(s: &str) -> String {
 }
 
 pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
-    let db = super::campaign::resolve_db(&args.db)?;
+    let db = super::resolve_db(&args.db)?;
     let store = Store::open_read_only(&db)?;
     let conn = store.connection();
-    let mut st = conn
-        .prepare(&args.sql)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", db.display()))?;
+    // SQLite's words, with the database and, for a write, why it is refused.
+    let explain = |e: rusqlite::Error| {
+        let readonly = matches!(e.sqlite_error_code(), Some(rusqlite::ErrorCode::ReadOnly))
+            || e.to_string().contains("readonly");
+        if readonly {
+            anyhow::anyhow!(
+                "{}: `sweep query` is read-only by design, so that nothing it runs can change results \
+                 (SQLite refused the write: {e}); change the database with sqlite3 if you must",
+                db.display()
+            )
+        } else {
+            anyhow::anyhow!("{}: {e}", db.display())
+        }
+    };
+    let mut st = conn.prepare(&args.sql).map_err(explain)?;
     let names: Vec<String> = st.column_names().map(|s| s.to_string()).collect();
-    let mut rows = st.query([])?;
+    let mut rows = st.query([]).map_err(explain)?;
     let mut out = std::io::stdout().lock();
     match args.format {
         Format::Csv => {
@@ -78,7 +90,7 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
                     .collect::<Vec<_>>()
                     .join(",")
             )?;
-            while let Some(r) = rows.next()? {
+            while let Some(r) = rows.next().map_err(explain)? {
                 let fields: Vec<String> = (0..names.len())
                     .map(|k| csv_field(&text(r.get_ref_unwrap(k))))
                     .collect();
@@ -86,19 +98,34 @@ pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
             }
         }
         Format::Json => {
-            let mut all = Vec::new();
-            while let Some(r) = rows.next()? {
-                let mut obj = serde_json::Map::new();
-                for (k, n) in names.iter().enumerate() {
-                    obj.insert(n.clone(), json(r.get_ref_unwrap(k)));
-                }
-                all.push(serde_json::Value::Object(obj));
+            // Objects written by hand, so that the keys keep the SELECT's order.
+            writeln!(out, "[")?;
+            let mut first = true;
+            while let Some(r) = rows.next().map_err(explain)? {
+                let fields: Vec<String> = names
+                    .iter()
+                    .enumerate()
+                    .map(|(k, n)| {
+                        format!(
+                            "    {}: {}",
+                            serde_json::Value::from(n.as_str()),
+                            json(r.get_ref_unwrap(k))
+                        )
+                    })
+                    .collect();
+                write!(
+                    out,
+                    "{}  {{\n{}\n  }}",
+                    if first { "" } else { ",\n" },
+                    fields.join(",\n")
+                )?;
+                first = false;
             }
-            writeln!(out, "{}", serde_json::to_string_pretty(&all)?)?;
+            writeln!(out, "{}]", if first { "" } else { "\n" })?;
         }
         Format::Table => {
             let mut table: Vec<Vec<String>> = Vec::new();
-            while let Some(r) = rows.next()? {
+            while let Some(r) = rows.next().map_err(explain)? {
                 table.push(
                     (0..names.len())
                         .map(|k| text(r.get_ref_unwrap(k)))

@@ -1,7 +1,7 @@
 //! `sweep simulate`: one job end to end, with progress and a summary.
 
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
@@ -20,10 +20,10 @@ pub struct SimulateArgs {
     #[arg(long, allow_hyphen_values = true)]
     pub strain_per_step: Option<f64>,
     /// Seed of the initial structure.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = super::seed_number)]
     pub seed: u64,
     /// Number of particles N.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = super::whole_number)]
     pub particles: usize,
     /// Time step as a multiple of T (0.04 T ≈ 29.6 fs).
     #[arg(long, allow_hyphen_values = true)]
@@ -61,6 +61,11 @@ pub struct SimulateArgs {
     /// Write the trajectory (one row per sample) to this CSV file.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Checkpoint the job to this file (every minute and at each phase end)
+    /// and, when the file exists, resume from it: an interrupted job goes on
+    /// bit-identically, and its trajectory file is the same.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
 }
 
 impl SimulateArgs {
@@ -107,11 +112,100 @@ impl SimulateArgs {
     }
 }
 
+/// What `--checkpoint FILE` holds: the job, its state, and what the summary
+/// and the trajectory need, so that a resumed job ends exactly as an
+/// uninterrupted one would.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SimulateCheckpoint {
+    params_json: String,
+    state: Vec<u8>,
+    samples: Vec<Sample>,
+    end_pressure: Vec<(Phase, f64)>,
+    wall_seconds: f64,
+}
+
+const CHECKPOINT_EVERY: std::time::Duration = std::time::Duration::from_secs(60);
+
+fn read_checkpoint(
+    path: &Path,
+    job: &JobParams,
+) -> anyhow::Result<Option<(Simulation, SimulateCheckpoint)>> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => {
+            return Err(anyhow::anyhow!(
+                "{}: cannot read the checkpoint: {e}",
+                path.display()
+            ))
+        }
+    };
+    let (c, _): (SimulateCheckpoint, usize) =
+        bincode::serde::decode_from_slice(&bytes, bincode::config::standard()).map_err(|e| {
+            anyhow::anyhow!(
+                "{}: not a `sweep simulate` checkpoint ({e})",
+                path.display()
+            )
+        })?;
+    if c.params_json != serde_json::to_string(job)? {
+        anyhow::bail!(
+            "{}: the checkpoint is of another job (other arguments); remove it, or give the arguments it was made with: {}",
+            path.display(),
+            c.params_json
+        );
+    }
+    let sim = Simulation::restore(job, &c.state)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(Some((sim, c)))
+}
+
+/// Write the checkpoint beside its place and rename it there (never a torn file).
+/// Write the run so far to `path` atomically (a sibling file, then a rename):
+/// a crash mid-write leaves the previous checkpoint.
+fn write_checkpoint(
+    path: &Path,
+    params_json: &str,
+    sim: &Simulation,
+    samples: &[Sample],
+    end_pressure: &[(Phase, f64)],
+    wall_seconds: f64,
+) -> anyhow::Result<()> {
+    let c = SimulateCheckpoint {
+        params_json: params_json.to_string(),
+        state: sim.checkpoint(),
+        samples: samples.to_vec(),
+        end_pressure: end_pressure.to_vec(),
+        wall_seconds,
+    };
+    let bytes = bincode::serde::encode_to_vec(&c, bincode::config::standard())?;
+    let tmp = path.with_extension("partial");
+    std::fs::write(&tmp, bytes).with_context(|| format!("{}: cannot write", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("{}: cannot write", path.display()))?;
+    Ok(())
+}
+
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let job = args.job()?;
-    let mut sim = Simulation::new(&job)?;
+    let params_json = serde_json::to_string(&job)?;
+    let resumed = match &args.checkpoint {
+        Some(path) => read_checkpoint(path, &job)?,
+        None => None,
+    };
+    let (mut sim, mut samples, mut end_pressure, wall_before) = match resumed {
+        Some((sim, c)) => {
+            errln!(
+                "resuming from {} at step {} of {}",
+                args.checkpoint.as_ref().expect("given").display(),
+                sim.state().step,
+                sim.plan().total_steps()
+            );
+            (sim, c.samples, c.end_pressure, c.wall_seconds)
+        }
+        None => (Simulation::new(&job)?, Vec::new(), Vec::new(), 0.0),
+    };
     let total = sim.plan().total_steps();
-    let bar = if std::io::stderr().is_terminal() {
+    let terminal = std::io::stderr().is_terminal();
+    let bar = if terminal {
         let bar = ProgressBar::new(total);
         bar.set_style(
             ProgressStyle::with_template(
@@ -125,11 +219,11 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         ProgressBar::hidden()
     };
     let started = Instant::now();
-    let mut samples: Vec<Sample> = Vec::new();
+    let mut last_checkpoint = Instant::now();
+    let mut last_line = Instant::now();
     // Chunks of about 2e6 particle-steps keep the bar lively without cost.
     let chunk = (2_000_000 / job.particles.max(1) as u64).max(100);
-    // Instantaneous pressure (MPa) on the last step of each phase.
-    let mut end_pressure: Vec<(Phase, f64)> = Vec::new();
+    // Instantaneous pressure (MPa) on the last step of each phase: end_pressure.
     let outcome = loop {
         if sim.is_done() {
             break Ok(());
@@ -140,6 +234,36 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
                 if status.phase_ended {
                     let p = sim.units().stress_to_mpa(sim.last_observables().pressure());
                     end_pressure.push((phase, p));
+                }
+                if let Some(path) = &args.checkpoint {
+                    if status.phase_ended || last_checkpoint.elapsed() >= CHECKPOINT_EVERY {
+                        write_checkpoint(
+                            path,
+                            &params_json,
+                            &sim,
+                            &samples,
+                            &end_pressure,
+                            wall_before + started.elapsed().as_secs_f64(),
+                        )?;
+                        last_checkpoint = Instant::now();
+                    }
+                }
+                if !terminal && last_line.elapsed() >= std::time::Duration::from_secs(30) {
+                    // Off a terminal, a progress line every 30 s.
+                    last_line = Instant::now();
+                    let done = sim.state().step as f64 / total.max(1) as f64;
+                    let elapsed = started.elapsed().as_secs_f64();
+                    let o = sim.last_observables();
+                    errln!(
+                        "progress: step {} of {} ({:.1}%), {}, ρ = {:.4}, p = {:.1} MPa, elapsed {}",
+                        sim.state().step,
+                        total,
+                        100.0 * done,
+                        sim.phase(),
+                        o.density,
+                        sim.units().stress_to_mpa(o.pressure()),
+                        crate::runner::report::human_duration(elapsed)
+                    );
                 }
                 let o = sim.last_observables();
                 bar.set_position(sim.state().step);
@@ -154,7 +278,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         }
     };
     bar.finish_and_clear();
-    let wall = started.elapsed().as_secs_f64();
+    let wall = wall_before + started.elapsed().as_secs_f64();
+    if let (Some(path), true) = (&args.checkpoint, sim.is_done()) {
+        write_checkpoint(path, &params_json, &sim, &samples, &end_pressure, wall)?;
+    }
     if let Some(path) = &args.out {
         write_csv(path, &samples)?;
     }

@@ -24,10 +24,10 @@ pub enum StructureFormat {
 #[derive(Debug, Args)]
 pub struct StructureArgs {
     /// Seed of the initial structure.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = super::seed_number)]
     pub seed: u64,
     /// Number of particles N.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = super::whole_number)]
     pub particles: usize,
     /// Density (area fraction) of the structure.
     #[arg(long, default_value_t = 0.5)]
@@ -42,8 +42,8 @@ pub struct StructureArgs {
     pub c_h: Option<f64>,
     #[arg(long, value_enum, default_value_t = StructureFormat::Lammps)]
     pub format: StructureFormat,
-    /// Output file.
-    #[arg(long)]
+    /// Output file (`-`: standard output).
+    #[arg(long, allow_hyphen_values = true)]
     pub out: PathBuf,
 }
 
@@ -61,9 +61,15 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
     let (x, y) = grow_tree(job.particles, side, 1.0 - c.equilibrium_overlap(), job.seed)?;
     let units = Units::of(&job.model.material);
     let d = units.length_m;
-    let file = std::fs::File::create(&args.out)
-        .with_context(|| format!("{}: cannot create", args.out.display()))?;
-    let mut w = std::io::BufWriter::new(file);
+    let sink: Box<dyn Write> = if args.out.as_os_str() == "-" {
+        Box::new(std::io::stdout().lock())
+    } else {
+        Box::new(
+            std::fs::File::create(&args.out)
+                .with_context(|| format!("{}: cannot create", args.out.display()))?,
+        )
+    };
+    let mut w = std::io::BufWriter::new(sink);
     match args.format {
         StructureFormat::Lammps => {
             writeln!(
@@ -107,11 +113,21 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
         }
     }
     w.flush()?;
-    println!(
+    // The file's own content on stdout stays clean: the summary goes to stderr then.
+    let summary = format!(
         "wrote {} particles in a cell of {:.4} nm to {}",
         x.len(),
         units.length_to_nm(side),
-        args.out.display()
+        if args.out.as_os_str() == "-" {
+            "standard output".into()
+        } else {
+            args.out.display().to_string()
+        }
     );
+    if args.out.as_os_str() == "-" {
+        errln!("{summary}");
+    } else {
+        outln!("{summary}");
+    }
     Ok(())
 }

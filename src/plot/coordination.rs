@@ -4,11 +4,11 @@
 use plotters::style::{Color, RGBColor, BLACK};
 
 use super::render::{Axis, Figure, Layer, Panel, Stroke};
-use super::{grid, pm, Context};
+use super::{grid, with_bootstrap, Context};
 
 pub(crate) fn figure(ctx: &Context) -> Figure {
     let r = ctx.report;
-    let mut notes = Vec::new();
+    let mut missing = Vec::new();
     let rho0 = r.initial_density;
     let mut panel = Panel::new(
         Axis::linear("density ρ").with_range(rho0, r.target_density + 0.005),
@@ -34,8 +34,6 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     let title = match &r.asymptote {
         Some(a) => {
             let [ab, bb] = r.asymptote_bootstrap_err;
-            let ae = if ab.is_finite() { ab } else { a.a_err };
-            let be = if bb.is_finite() { bb } else { a.b_err };
             panel.push(Layer::Span {
                 x0: a.window[0],
                 x1: a.window[1],
@@ -49,8 +47,8 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
                 Stroke::solid(BLACK, 3),
                 Some(format!(
                     "fit k_av = a + bρ²: a = {}, b = {}",
-                    pm(a.a, ae),
-                    pm(a.b, be)
+                    with_bootstrap(a.a, a.a_err, ab),
+                    with_bootstrap(a.b, a.b_err, bb)
                 )),
             ));
             let outside = grid(rho0, a.window[0], 60, false);
@@ -65,7 +63,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
             )
         }
         None => {
-            notes.push(ctx.missing("coordination fit not done", "asymptote"));
+            missing.push(ctx.missing("coordination fit not done", "asymptote"));
             format!(
                 "Coordination number against density — campaign {}",
                 r.campaign
@@ -73,6 +71,6 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
         }
     };
     let mut fig = Figure::new(title, vec![panel]);
-    fig.notes = notes;
+    fig.missing = missing;
     fig
 }

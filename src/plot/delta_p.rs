@@ -11,6 +11,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     let rho0 = r.initial_density;
     let window = ctx.window();
     let mut notes = Vec::new();
+    let mut missing = Vec::new();
     let reference = ctx.reference();
     let law = r.rate_law.as_ref();
     let mut panel = Panel::new(
@@ -122,7 +123,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
                     ));
                 }
                 None => {
-                    notes.push(ctx.missing("rate law not fitted", "rate law"));
+                    missing.push(ctx.missing("rate law not fitted", "rate law"));
                 }
             }
         }
@@ -131,6 +132,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
         notes.extend(ctx.notes_about(&["reference"]));
     }
     let mut fig = Figure::new(title, vec![panel]);
+    fig.missing = missing;
     fig.notes = notes;
     fig
 }

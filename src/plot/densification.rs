@@ -46,6 +46,7 @@ fn band(c: &EnsembleCurve) -> Vec<(f64, f64, f64)> {
 pub(crate) fn figure(ctx: &Context) -> Figure {
     let r = ctx.report;
     let mut notes = Vec::new();
+    let mut missing = Vec::new();
     let chosen = selection(ctx);
     let rho0 = r.initial_density;
     let x_hi = r.target_density + 0.005;
@@ -57,7 +58,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
         let color = ctx.color(&c.rate);
         let b = band(c);
         if b.is_empty() {
-            notes.push(format!("{}: one run, so no error band", c.rate));
+            missing.push(format!("{}: one run, so no error band", c.rate));
         }
         for &(_, lo, hi) in &b {
             p_max = p_max.max(hi);
@@ -92,7 +93,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
             )),
         )),
         None => {
-            notes.push(ctx.missing("asymptote not computed", "asymptote"));
+            missing.push(ctx.missing("asymptote not computed", "asymptote"));
         }
     }
     for c in &chosen {
@@ -162,6 +163,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
         vec![main, zoom],
     );
     fig.widths = vec![0.58, 0.42];
+    fig.missing = missing;
     fig.notes = notes;
     fig
 }

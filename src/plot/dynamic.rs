@@ -4,7 +4,7 @@
 use plotters::style::{Color, RGBColor, BLACK};
 
 use super::render::{sci, Axis, Figure, Layer, Panel, Stroke};
-use super::{grid, pm, Context};
+use super::{grid, with_bootstrap, Context};
 use crate::analysis::{DynamicPressure, DYNAMIC_DENSITIES};
 
 /// One colour per density, light to dark.
@@ -37,6 +37,7 @@ pub(crate) fn groups(dynamic: &[DynamicPressure]) -> Vec<(f64, Vec<&DynamicPress
 pub(crate) fn figure(ctx: &Context) -> Figure {
     let r = ctx.report;
     let mut notes = Vec::new();
+    let mut missing = Vec::new();
     let rates: Vec<f64> = r
         .rates
         .iter()
@@ -72,21 +73,16 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
             let beta = l.stage1.beta;
             let rho0 = r.initial_density;
             let v_ref = l.reference_strain_rate_per_s;
-            let alpha_err = if l.alpha_bootstrap_err.is_finite() {
-                l.alpha_bootstrap_err
-            } else {
-                l.law.alpha_err
-            };
             title = format!(
                 "p − p_stat = k_v v^α (ρ−ρ₀)^β against strain rate: α = {}{} — campaign {}",
-                pm(alpha, alpha_err),
+                with_bootstrap(alpha, l.law.alpha_err, l.alpha_bootstrap_err),
                 if l.law.alpha_fixed { " (fixed)" } else { "" },
                 r.campaign
             );
             let vs = grid(v_lo, v_hi, 80, true);
             for (k, (target, entries)) in groups(&l.dynamic).into_iter().enumerate() {
                 if entries.is_empty() {
-                    notes.push(format!("no rate reaches density {target:.2}"));
+                    missing.push(format!("no rate reaches density {target:.2}"));
                     continue;
                 }
                 let color = DENSITY_COLORS[k % DENSITY_COLORS.len()];
@@ -156,10 +152,11 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
         None => {
             let msg = ctx.missing("rate law not fitted", "rate law");
             panel.message = Some(msg.clone());
-            notes.push(msg);
+            missing.push(msg);
         }
     }
     let mut fig = Figure::new(title, vec![panel]);
+    fig.missing = missing;
     fig.notes = notes;
     fig
 }

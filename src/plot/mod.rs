@@ -13,6 +13,7 @@ mod coordination;
 mod delta_p;
 mod densification;
 mod dynamic;
+mod pareto;
 mod pressure_time;
 mod relaxation;
 mod render;
@@ -22,8 +23,10 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use crate::analysis::compare::CompareReport;
 use crate::analysis::data::CampaignData;
 use crate::analysis::ensemble::EnsembleCurve;
+use crate::analysis::observables::Observable;
 use crate::analysis::AnalysisReport;
 use render::{Figure, FONT};
 
@@ -114,8 +117,9 @@ pub(crate) struct Context<'a> {
     pub options: &'a PlotOptions,
 }
 
-/// Distinct colours (Tableau 10), one per rate in campaign order.
-const PALETTE: [RGBColor; 10] = [
+/// Distinct colours: Tableau 10, then its ten light tints (Tableau 20), one
+/// per rate in campaign order, or per variant.
+pub(crate) const PALETTE: [RGBColor; 20] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -126,6 +130,16 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(127, 127, 127),
     RGBColor(188, 189, 34),
     RGBColor(23, 190, 207),
+    RGBColor(174, 199, 232),
+    RGBColor(255, 187, 120),
+    RGBColor(152, 223, 138),
+    RGBColor(255, 152, 150),
+    RGBColor(197, 176, 213),
+    RGBColor(196, 156, 148),
+    RGBColor(247, 182, 210),
+    RGBColor(199, 199, 199),
+    RGBColor(219, 219, 141),
+    RGBColor(158, 218, 229),
 ];
 
 impl<'a> Context<'a> {
@@ -316,46 +330,34 @@ fn write_figure(
     Ok(())
 }
 
-/// Describe figure `index` (0-based) and write it to `out_dir`.
-fn figure_file(
-    index: usize,
-    report: &AnalysisReport,
-    data: &CampaignData,
+/// Create `out_dir`, build a figure and write it to `out_dir/<name>.<ext>`;
+/// a panic while drawing is an error naming the figure.
+fn write_guarded(
     out_dir: &Path,
+    name: &'static str,
     format: Format,
-    options: &PlotOptions,
+    size: (u32, u32),
+    build: impl FnOnce() -> Figure,
 ) -> Result<PathBuf, PlotError> {
     ensure_font()?;
+    if out_dir.exists() && !out_dir.is_dir() {
+        return Err(PlotError::Directory {
+            path: out_dir.to_path_buf(),
+            source: std::io::Error::other("exists and is not a directory (--out names a folder)"),
+        });
+    }
     std::fs::create_dir_all(out_dir).map_err(|source| PlotError::Directory {
         path: out_dir.to_path_buf(),
         source,
     })?;
-    let name = FIGURES[index];
     let path = out_dir.join(format!("{name}.{}", format.extension()));
-    let ctx = Context {
-        report,
-        data,
-        options,
-    };
     let result = catch_unwind(AssertUnwindSafe(|| {
-        let fig = match index {
-            0 => pressure_time::figure(&ctx),
-            1 => densification::figure(&ctx),
-            2 => delta_p::figure(&ctx),
-            3 => dynamic::figure(&ctx),
-            4 => relaxation::figure(&ctx),
-            _ => coordination::figure(&ctx),
-        };
-        write_figure(&path, format, options.size, &fig)
+        write_figure(&path, format, size, &build())
     }));
     let message = match result {
         Ok(Ok(())) => return Ok(path),
         Ok(Err(e)) => e.0,
-        Err(panic) => panic
-            .downcast_ref::<String>()
-            .cloned()
-            .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-            .unwrap_or_else(|| "panic".into()),
+        Err(panic) => format!("panic: {}", crate::panic_message(&*panic)),
     };
     Err(PlotError::Draw {
         path,
@@ -364,75 +366,58 @@ fn figure_file(
     })
 }
 
-/// Figure 1: pressure against time over the whole job for one rate — every
-/// run thin and light, the ensemble mean thick, the three phases shaded.
-pub fn fig1_pressure_time(
+/// Describe figure `index` (0-based, of [`FIGURES`]) and write it to `out_dir`.
+pub fn figure_file(
+    index: usize,
     report: &AnalysisReport,
     data: &CampaignData,
     out_dir: &Path,
     format: Format,
     options: &PlotOptions,
 ) -> Result<PathBuf, PlotError> {
-    figure_file(0, report, data, out_dir, format, options)
+    let ctx = Context {
+        report,
+        data,
+        options,
+    };
+    write_guarded(
+        out_dir,
+        FIGURES[index],
+        format,
+        options.size,
+        || match index {
+            0 => pressure_time::figure(&ctx),
+            1 => densification::figure(&ctx),
+            2 => delta_p::figure(&ctx),
+            3 => dynamic::figure(&ctx),
+            4 => relaxation::figure(&ctx),
+            _ => coordination::figure(&ctx),
+        },
+    )
 }
 
-/// Figure 2: densification curves p(ρ) of three rates with ±s.e.m. bands and
-/// the high-density asymptote, and a zoom on the low pressures.
-pub fn fig2_densification(
-    report: &AnalysisReport,
-    data: &CampaignData,
+/// The cost/error figure of a comparison on one observable, with its Pareto
+/// front: `out_dir/pareto_<observable>.<ext>`.
+pub fn pareto(
+    report: &CompareReport,
+    observable: Observable,
     out_dir: &Path,
     format: Format,
-    options: &PlotOptions,
 ) -> Result<PathBuf, PlotError> {
-    figure_file(1, report, data, out_dir, format, options)
-}
-
-/// Figure 3: Δp(ρ) of each rate against the reference, the fits
-/// c_v (ρ − ρ₀)^β and the quasi-static line c₀ (ρ − ρ₀)^β.
-pub fn fig3_delta_p(
-    report: &AnalysisReport,
-    data: &CampaignData,
-    out_dir: &Path,
-    format: Format,
-    options: &PlotOptions,
-) -> Result<PathBuf, PlotError> {
-    figure_file(2, report, data, out_dir, format, options)
-}
-
-/// Figure 4: dynamic minus static pressure against strain rate (log axis),
-/// data and model, one series per density of [`crate::analysis::DYNAMIC_DENSITIES`].
-pub fn fig4_dynamic_vs_rate(
-    report: &AnalysisReport,
-    data: &CampaignData,
-    out_dir: &Path,
-    format: Format,
-    options: &PlotOptions,
-) -> Result<PathBuf, PlotError> {
-    figure_file(3, report, data, out_dir, format, options)
-}
-
-/// Figure 5: the ensemble relaxation p(t) of every rate (log time) with its
-/// fitted law.
-pub fn fig5_relaxation(
-    report: &AnalysisReport,
-    data: &CampaignData,
-    out_dir: &Path,
-    format: Format,
-    options: &PlotOptions,
-) -> Result<PathBuf, PlotError> {
-    figure_file(4, report, data, out_dir, format, options)
-}
-
-/// Figure 6: the coordination number k_av(ρ) of every rate with the fit a + bρ².
-pub fn fig6_coordination(
-    report: &AnalysisReport,
-    data: &CampaignData,
-    out_dir: &Path,
-    format: Format,
-    options: &PlotOptions,
-) -> Result<PathBuf, PlotError> {
-    figure_file(5, report, data, out_dir, format, options)
+    let name: &'static str = match observable {
+        Observable::P080 => "pareto_p_0.80",
+        Observable::P085 => "pareto_p_0.85",
+        Observable::P090 => "pareto_p_0.90",
+        Observable::P095 => "pareto_p_0.95",
+        Observable::PRelaxed => "pareto_p_relaxed",
+        Observable::DropPct => "pareto_drop_pct",
+        Observable::K095 => "pareto_k_0.95",
+        Observable::Tau1 => "pareto_tau1_ns",
+        Observable::Tau2 => "pareto_tau2_ns",
+    };
+    write_guarded(out_dir, name, format, PlotOptions::default().size, || {
+        pareto::figure(report, observable)
+    })
 }
 
 /// Draw the six figures into `out_dir` (created if missing) with the default

@@ -18,7 +18,7 @@ const PHASES: [(&str, &str, RGBColor, f64); 3] = [
 ];
 
 /// The rate of the figure: the one asked for, else v1, else the fastest with data.
-fn choose<'a>(ctx: &Context<'a>, notes: &mut Vec<String>) -> Option<&'a RateData> {
+fn choose<'a>(ctx: &Context<'a>, missing: &mut Vec<String>) -> Option<&'a RateData> {
     let with_jobs: Vec<&RateData> = ctx
         .data
         .rates
@@ -28,7 +28,7 @@ fn choose<'a>(ctx: &Context<'a>, notes: &mut Vec<String>) -> Option<&'a RateData
     if let Some(name) = &ctx.options.pressure_time_rate {
         match with_jobs.iter().find(|r| &r.name == name) {
             Some(r) => return Some(r),
-            None => notes.push(format!(
+            None => missing.push(format!(
                 "rate {name} has no finished job: showing the default rate instead"
             )),
         }
@@ -93,7 +93,8 @@ fn phase_spans(timeline: &[(f64, String, f64)]) -> Vec<(String, f64, f64)> {
 
 pub(crate) fn figure(ctx: &Context) -> Figure {
     let mut notes = Vec::new();
-    let rate = choose(ctx, &mut notes);
+    let mut missing = Vec::new();
+    let rate = choose(ctx, &mut missing);
     let mut panel = Panel::new(
         Axis::linear("time since the start of the job t (ns)").with_zero(),
         Axis::linear("pressure p (MPa)").with_zero(),
@@ -111,6 +112,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     let Some(rate) = rate else {
         panel.message = Some("no finished job in the campaign: nothing to draw".into());
         let mut fig = Figure::new(title, vec![panel]);
+        fig.missing = missing;
         fig.notes = notes;
         return fig;
     };
@@ -149,7 +151,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
             ));
         }
     } else {
-        notes.push(format!("{}: a single run, so no ensemble mean", rate.name));
+        missing.push(format!("{}: a single run, so no ensemble mean", rate.name));
     }
     let reference = rate.jobs.iter().rev().max_by_key(|j| j.timeline.len());
     if let Some(j) = reference {
@@ -174,6 +176,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     }
     notes.extend(ctx.notes_about(&[&format!("{}:", rate.name)]));
     let mut fig = Figure::new(title, vec![panel]);
+    fig.missing = missing;
     fig.notes = notes;
     fig
 }

@@ -26,7 +26,7 @@ pub(crate) fn describe(f: &RelaxationFit) -> String {
 
 pub(crate) fn figure(ctx: &Context) -> Figure {
     let r = ctx.report;
-    let mut notes = Vec::new();
+    let mut missing = Vec::new();
     let mut curves: Vec<_> = r
         .relaxation
         .iter()
@@ -77,7 +77,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
                     marker: Some((color, 3, false)),
                 });
                 let why = ctx.notes_about(&[&format!("{}: relaxation", c.rate)]);
-                notes.push(if why.is_empty() {
+                missing.push(if why.is_empty() {
                     format!("{}: relaxation law not fitted", c.rate)
                 } else {
                     why.join("; ")
@@ -92,6 +92,6 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
         ),
         vec![panel],
     );
-    fig.notes = notes;
+    fig.missing = missing;
     fig
 }

@@ -24,8 +24,11 @@ const TICK_PX: u32 = 18;
 const LEGEND_PX: u32 = 17;
 const NOTE_PX: u32 = 18;
 const MESSAGE_PX: u32 = 22;
-/// Colour of the notes and messages (what is missing and why).
-const NOTE_COLOR: RGBColor = RGBColor(170, 20, 20);
+/// Colour of what is missing and why (notes and messages in a chart): the
+/// README reserves red for that.
+const MISSING_COLOR: RGBColor = RGBColor(170, 20, 20);
+/// Colour of the explanatory notes (what is drawn, and how).
+const NOTE_COLOR: RGBColor = RGBColor(70, 70, 70);
 
 /// A drawing failure, as text (the caller names the file).
 #[derive(Debug)]
@@ -289,6 +292,8 @@ pub(crate) struct Figure {
     /// Relative widths of the panels (equal when empty).
     pub widths: Vec<f64>,
     /// Shown in red under the charts: what is missing and why.
+    pub missing: Vec<String>,
+    /// Shown in grey under them: how to read what is drawn.
     pub notes: Vec<String>,
 }
 
@@ -298,6 +303,7 @@ impl Figure {
             title: title.into(),
             panels,
             widths: Vec::new(),
+            missing: Vec::new(),
             notes: Vec::new(),
         }
     }
@@ -804,14 +810,16 @@ pub(crate) fn draw_figure<DB: DrawingBackend>(
     let body = draw_title(root, &fig.title)?;
     let (w, h) = body.dim_in_pixel();
     let mut lines = Vec::new();
-    for n in &fig.notes {
+    let tagged = (fig.missing.iter().map(|n| (n, MISSING_COLOR)))
+        .chain(fig.notes.iter().map(|n| (n, NOTE_COLOR)));
+    for (n, color) in tagged {
         let wrapped = wrap(&body, &format!("• {n}"), NOTE_PX, w.saturating_sub(40));
-        lines.extend(wrapped);
+        lines.extend(wrapped.into_iter().map(|l| (l, color)));
     }
     let max_lines = 6;
     if lines.len() > max_lines {
         lines.truncate(max_lines);
-        if let Some(l) = lines.last_mut() {
+        if let Some((l, _)) = lines.last_mut() {
             l.push_str(" …");
         }
     }
@@ -820,8 +828,8 @@ pub(crate) fn draw_figure<DB: DrawingBackend>(
     } else {
         let strip = (lines.len() as u32 * (NOTE_PX + 6) + 12).min(h / 3);
         let (charts, notes) = body.split_vertically(h - strip);
-        let style = TextStyle::from((FONT, NOTE_PX).into_font()).color(&NOTE_COLOR);
-        for (k, line) in lines.iter().enumerate() {
+        for (k, (line, color)) in lines.iter().enumerate() {
+            let style = TextStyle::from((FONT, NOTE_PX).into_font()).color(color);
             notes.draw_text(line, &style, (24, 4 + k as i32 * (NOTE_PX as i32 + 6)))?;
         }
         charts
@@ -1304,7 +1312,7 @@ fn draw_panel<DB: DrawingBackend>(
         let (w, h) = plot_area.dim_in_pixel();
         let lines = wrap(&plot_area, &msg, MESSAGE_PX, w.saturating_sub(60).max(100));
         let style = TextStyle::from((FONT, MESSAGE_PX).into_font())
-            .color(&NOTE_COLOR)
+            .color(&MISSING_COLOR)
             .pos(Pos::new(HPos::Center, VPos::Center));
         let n = lines.len() as i32;
         for (k, line) in lines.iter().enumerate() {

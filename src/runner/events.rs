@@ -15,6 +15,12 @@ pub enum Event {
         /// Particle-steps of unfinished jobs' committed checkpoints.
         partial_cost: f64,
     },
+    /// Jobs appended to the campaign's list (an adaptive rule's next batch);
+    /// their indices follow the existing ones.
+    JobsAdded {
+        jobs: Vec<crate::sweep::Job>,
+        reason: String,
+    },
     /// A worker took the job (`resumed_at`: the step of its checkpoint).
     JobStarted {
         index: usize,

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
 pub enum LockError {
-    #[error("{path}: another `sweep run` is writing to this database (pid {pid}); wait for it, or stop it, then run again")]
+    #[error("{path}: another sweep process (pid {pid}) is writing to this database; wait for it, or stop it, then run again")]
     Busy { path: PathBuf, pid: String },
     #[error("{path}: cannot create lock file: {source}")]
     Io {
@@ -20,11 +20,34 @@ pub struct CampaignLock {
     _file: File,
 }
 
+/// `<db>.lock`.
+fn lock_path(db: &Path) -> PathBuf {
+    let mut name = db.as_os_str().to_owned();
+    name.push(".lock");
+    PathBuf::from(name)
+}
+
 impl CampaignLock {
+    /// The pid of the process that holds the database's lock (a running
+    /// `sweep run`), if any. Takes nothing and writes nothing: a shared lock
+    /// is tried and dropped.
+    pub fn holder(db: &Path) -> Option<String> {
+        let path = lock_path(db);
+        let file = File::open(&path).ok()?;
+        match file.try_lock_shared() {
+            Ok(()) => None,
+            Err(std::fs::TryLockError::WouldBlock) => Some(
+                std::fs::read_to_string(&path)
+                    .unwrap_or_default()
+                    .trim()
+                    .to_string(),
+            ),
+            Err(std::fs::TryLockError::Error(_)) => None,
+        }
+    }
+
     pub fn acquire(db: &Path) -> Result<CampaignLock, LockError> {
-        let mut name = db.as_os_str().to_owned();
-        name.push(".lock");
-        let path = PathBuf::from(name);
+        let path = lock_path(db);
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| LockError::Io {
                 path: path.clone(),

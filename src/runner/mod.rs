@@ -11,9 +11,11 @@
 //! previous checkpoint, the checkpoint and the job's status in one transaction
 //! and only then reports it.
 
+pub mod adaptive;
 pub mod calibrate;
 pub mod events;
 pub mod lock;
+pub mod log;
 pub mod report;
 mod worker;
 
@@ -24,8 +26,8 @@ use std::time::Duration;
 
 use crossbeam_channel::{bounded, unbounded};
 
-use crate::store::{JobRow, Store, StoreError};
-use crate::sweep::{Campaign, Job};
+use crate::store::{JobRow, JobStatus, JobTime, Store, StoreError};
+use crate::sweep::{Campaign, Job, SpecError};
 pub use events::Event;
 
 /// How a campaign runs.
@@ -37,6 +39,8 @@ pub struct RunOptions {
     pub checkpoint_every: Duration,
     /// Run failed jobs again.
     pub retry_failed: bool,
+    /// Recorded in the `invocations` table once the campaign is registered.
+    pub invocation: Option<crate::provenance::Invocation>,
 }
 
 /// What a run did.
@@ -51,8 +55,10 @@ pub struct RunReport {
     /// Jobs started or resumed by this run.
     pub started: usize,
     pub finished: usize,
-    /// (rate, seed, message) of each job that failed in this run.
-    pub failed: Vec<(String, u64, String)>,
+    /// (job label, message) of each job that failed in this run.
+    pub failed: Vec<(String, String)>,
+    /// Jobs added by adaptive rules (at the start and during the run).
+    pub added: usize,
     /// Jobs checkpointed and left pending by an interruption.
     pub interrupted: usize,
     /// Where the time went (wall seconds).
@@ -92,6 +98,8 @@ pub enum RunError {
     Store(#[from] StoreError),
     #[error(transparent)]
     Lock(#[from] lock::LockError),
+    #[error(transparent)]
+    Spec(#[from] SpecError),
     #[error("writer thread: {0}")]
     Writer(String),
 }
@@ -110,6 +118,11 @@ pub(crate) enum DbMsg {
         id: String,
         new_attempt: bool,
     },
+    /// Register jobs an adaptive rule added.
+    AddJobs {
+        campaign_id: i64,
+        jobs: Vec<Job>,
+    },
     Checkpoint {
         index: usize,
         id: String,
@@ -117,7 +130,7 @@ pub(crate) enum DbMsg {
         step: u64,
         phase: &'static str,
         bytes: Vec<u8>,
-        wall: f64,
+        time: JobTime,
         interrupted: bool,
     },
     Finish {
@@ -126,7 +139,7 @@ pub(crate) enum DbMsg {
         samples: Vec<crate::engine::Sample>,
         step: u64,
         bytes: Vec<u8>,
-        wall: f64,
+        time: JobTime,
         /// Wall time of this run of the job, for the report.
         run_wall: f64,
     },
@@ -134,30 +147,65 @@ pub(crate) enum DbMsg {
         index: usize,
         id: String,
         error: String,
-        wall: f64,
+        time: JobTime,
     },
 }
 
-/// The name of this machine, for the jobs table.
-pub fn host_name() -> String {
-    std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .or_else(|_| std::fs::read_to_string("/etc/hostname"))
-        .map(|s| s.trim().to_string())
-        .ok()
-        .filter(|s| !s.is_empty())
-        .or_else(|| std::env::var("HOSTNAME").ok())
-        .unwrap_or_else(|| "unknown".into())
-}
+pub use crate::provenance::host_name;
 
 /// Default pool size: the cores available to this process.
 pub fn default_workers() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// "rate seed S" or "variant rate seed S".
+pub fn job_label(job: &Job) -> String {
+    if job.variant.is_empty() {
+        format!("{} seed {}", job.rate, job.seed)
+    } else {
+        format!("[{}] {} seed {}", job.variant, job.rate, job.seed)
+    }
+}
+
+/// The tasks of `jobs` that still have to run, longest first (by estimated
+/// cost; ties in campaign order): a good makespan.
+fn tasks_of(
+    jobs: &[Job],
+    first_index: usize,
+    rows: &std::collections::HashMap<String, JobRow>,
+    options: &RunOptions,
+    report: &mut RunReport,
+) -> Vec<Task> {
+    let mut tasks = Vec::new();
+    for (k, job) in jobs.iter().enumerate() {
+        let index = first_index + k;
+        let row = rows.get(job.id.as_str());
+        let (status, steps) = row.map_or((JobStatus::Pending, 0), |r| (r.status, r.steps));
+        match status {
+            JobStatus::Done => report.already_done += 1,
+            JobStatus::Failed if !options.retry_failed => report.skipped_failed += 1,
+            status => tasks.push(Task {
+                index,
+                job: job.clone(),
+                new_attempt: status == JobStatus::Failed || steps == 0,
+            }),
+        }
+    }
+    tasks.sort_by(|a, b| {
+        b.job
+            .cost
+            .total_cmp(&a.job.cost)
+            .then(a.index.cmp(&b.index))
+    });
+    tasks
+}
+
 /// Run every unfinished job of `campaign` in the database at `db`.
 ///
 /// `stop` is raised by the caller (Ctrl-C, SIGTERM): running jobs checkpoint
-/// and stop, queued jobs are not started. `reporter` sees every event.
+/// and stop, queued jobs are not started. `reporter` sees every event. An
+/// adaptive rate's rule is replayed from the database first, then evaluated
+/// each time one of its jobs ends; the batches it adds are registered and run.
 pub fn run_campaign(
     db: &Path,
     campaign: &Campaign,
@@ -169,65 +217,90 @@ pub fn run_campaign(
     let _lock = lock::CampaignLock::acquire(db)?;
     let mut store = Store::open(db)?;
     let campaign_id = store.register(campaign)?;
+    if let Some(inv) = &options.invocation {
+        store.record_invocation(Some(campaign_id), "run", inv)?;
+    }
     store.reset_running()?;
-    let rows = store.jobs(campaign_id)?;
-    let by_id: std::collections::HashMap<&str, &JobRow> =
-        rows.iter().map(|r| (r.id.as_str(), r)).collect();
+    let mut jobs = campaign.jobs.clone();
+    let caught_up = adaptive::catch_up(&mut store, campaign_id, campaign, &mut jobs)?;
+    let groups = adaptive::groups(campaign);
+    let rows: std::collections::HashMap<String, JobRow> = store
+        .jobs(campaign_id)?
+        .into_iter()
+        .map(|r| (r.id.clone(), r))
+        .collect();
 
     let mut report = RunReport {
-        jobs: campaign.jobs.len(),
+        added: caught_up.len(),
         ..Default::default()
     };
-    let mut tasks = Vec::new();
-    for (index, job) in campaign.jobs.iter().enumerate() {
-        let row = by_id.get(job.id.as_str()).expect("registered");
-        match row.status.as_str() {
-            "done" => report.already_done += 1,
-            "failed" if !options.retry_failed => report.skipped_failed += 1,
-            status => tasks.push(Task {
-                index,
-                job: job.clone(),
-                new_attempt: status == "failed" || row.steps == 0,
-            }),
-        }
+    if !caught_up.is_empty() {
+        reporter(&Event::JobsAdded {
+            jobs: caught_up,
+            reason: "adaptive seeds decided by earlier runs".into(),
+        });
     }
-    // Longest first (by estimated cost), ties in spec order: a good makespan.
-    tasks.sort_by(|a, b| {
-        b.job
-            .cost
-            .total_cmp(&a.job.cost)
-            .then(a.index.cmp(&b.index))
-    });
+    let tasks = tasks_of(&jobs, 0, &rows, options, &mut report);
+    report.jobs = jobs.len();
     report.started = tasks.len();
+    let cost_of = |status: JobStatus| {
+        rows.values()
+            .filter(|r| (r.status == JobStatus::Done) == (status == JobStatus::Done))
+            .map(|r| {
+                if r.status == JobStatus::Done {
+                    r.cost
+                } else {
+                    r.cost * r.steps as f64 / r.total_steps.max(1) as f64
+                }
+            })
+            .sum::<f64>()
+    };
     reporter(&Event::CampaignStarted {
-        jobs: campaign.jobs.len(),
+        jobs: jobs.len(),
         to_run: tasks.len(),
         already_done: report.already_done,
         skipped_failed: report.skipped_failed,
         workers: options.workers,
-        done_cost: rows
-            .iter()
-            .filter(|r| r.status == "done")
-            .map(|r| r.cost)
-            .sum::<f64>(),
-        partial_cost: rows
-            .iter()
-            .filter(|r| r.status != "done")
-            .map(|r| r.cost * r.steps as f64 / r.total_steps.max(1) as f64)
-            .sum::<f64>(),
+        done_cost: cost_of(JobStatus::Done),
+        partial_cost: cost_of(JobStatus::Pending),
     });
-    if tasks.is_empty() {
+    let open_groups = |store: &Store, jobs: &[Job]| -> Result<bool, StoreError> {
+        for g in &groups {
+            let e = g.evaluate(store, campaign, jobs)?;
+            if matches!(
+                e.decision,
+                adaptive::Decision::Waiting | adaptive::Decision::More(_)
+            ) {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    };
+    if tasks.is_empty() && !open_groups(&store, &jobs)? {
         reporter(&Event::CampaignFinished);
         return Ok(report);
     }
+    // The main thread reads finished jobs' results for the adaptive rules.
+    let reader = if groups.is_empty() {
+        None
+    } else {
+        Some(Store::open_read_only(db)?)
+    };
 
     let (queue_tx, queue_rx) = unbounded::<Task>();
     for t in tasks {
         queue_tx.send(t).expect("queue open");
     }
-    drop(queue_tx);
     let (db_tx, db_rx) = bounded::<DbMsg>(4 * options.workers.max(1));
     let (ev_tx, ev_rx) = unbounded::<Event>();
+    // Held while an adaptive rule may still add jobs; dropping both lets the
+    // workers and then the writer finish.
+    let mut feed = if groups.is_empty() {
+        None
+    } else {
+        Some((queue_tx.clone(), db_tx.clone()))
+    };
+    drop(queue_tx);
 
     let counters = Arc::new(Counters::default());
     let writer_events = ev_tx.clone();
@@ -268,17 +341,129 @@ pub fn run_campaign(
 
     // Reporter: every event until the writer and the workers are gone.
     for ev in ev_rx.iter() {
-        match &ev {
-            Event::JobFinished { .. } => report.finished += 1,
-            Event::JobFailed { index, error } => {
-                let j = &campaign.jobs[*index];
-                report.failed.push((j.rate.clone(), j.seed, error.clone()));
+        let ended = match &ev {
+            Event::JobFinished { index, .. } => {
+                report.finished += 1;
+                Some(*index)
             }
-            Event::JobInterrupted { .. } => report.interrupted += 1,
-            Event::StoreFailed { .. } => stop.store(true, Ordering::SeqCst),
-            _ => {}
-        }
+            Event::JobFailed { index, error } => {
+                report
+                    .failed
+                    .push((job_label(&jobs[*index]), error.clone()));
+                Some(*index)
+            }
+            Event::JobInterrupted { .. } => {
+                report.interrupted += 1;
+                None
+            }
+            Event::StoreFailed { .. } => {
+                stop.store(true, Ordering::SeqCst);
+                None
+            }
+            _ => None,
+        };
         reporter(&ev);
+        if stop.load(Ordering::SeqCst) {
+            feed = None;
+            continue;
+        }
+        let (Some(index), Some(reader), Some((queue, db))) = (ended, &reader, &feed) else {
+            continue;
+        };
+        let Some(group) = groups.iter().find(|g| g.holds(campaign, &jobs[index])) else {
+            continue;
+        };
+        // Add batches while the rule asks for more and nothing of them is
+        // left to run (jobs another campaign already finished count as ended).
+        // A failure here stops the run cleanly (running jobs checkpoint).
+        let mut failure = None;
+        loop {
+            let evaluation = match group.evaluate(reader, campaign, &jobs) {
+                Ok(e) => e,
+                Err(e) => {
+                    failure = Some(e.to_string());
+                    break;
+                }
+            };
+            let adaptive::Decision::More(n) = evaluation.decision else {
+                break;
+            };
+            let more = match group.jobs(campaign, evaluation.seeds + 1, n) {
+                Ok(m) => m,
+                Err(e) => {
+                    failure = Some(e.to_string());
+                    break;
+                }
+            };
+            let mut known = std::collections::HashMap::new();
+            for j in &more {
+                match reader.job_status(&j.id) {
+                    Ok(Some(status)) => {
+                        known.insert(
+                            j.id.clone(),
+                            JobRow {
+                                id: j.id.clone(),
+                                variant: j.variant.clone(),
+                                rate: j.rate.clone(),
+                                seed: j.seed,
+                                status,
+                                attempts: 0,
+                                error: None,
+                                steps: 1,
+                                total_steps: j.total_steps,
+                                cost: j.cost,
+                                wall_seconds: 0.0,
+                                cpu_seconds: 0.0,
+                            },
+                        );
+                    }
+                    Ok(None) => {}
+                    Err(e) => failure = Some(e.to_string()),
+                }
+            }
+            let first = jobs.len();
+            jobs.extend(more.iter().cloned());
+            report.jobs = jobs.len();
+            report.added += more.len();
+            // Registered before any worker can take them: the writer reads
+            // its channel in order, and a worker's Start comes after.
+            let _ = db.send(DbMsg::AddJobs {
+                campaign_id,
+                jobs: more.clone(),
+            });
+            let added = tasks_of(&more, first, &known, options, &mut report);
+            report.started += added.len();
+            reporter(&Event::JobsAdded {
+                jobs: more,
+                reason: group.describe(campaign, &evaluation),
+            });
+            let queued = !added.is_empty();
+            for t in added {
+                let _ = queue.send(t);
+            }
+            if queued || failure.is_some() {
+                break;
+            }
+        }
+        if let Some(message) = failure {
+            stop.store(true, Ordering::SeqCst);
+            reporter(&Event::StoreFailed {
+                message: format!("adaptive seeds: {message}"),
+            });
+            feed = None;
+            continue;
+        }
+        match open_groups(reader, &jobs) {
+            Ok(true) => {}
+            Ok(false) => feed = None,
+            Err(e) => {
+                stop.store(true, Ordering::SeqCst);
+                reporter(&Event::StoreFailed {
+                    message: format!("adaptive seeds: {e}"),
+                });
+                feed = None;
+            }
+        }
     }
     dispatcher.join().expect("dispatcher");
     let writer_result = writer.join().expect("writer");

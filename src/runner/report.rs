@@ -6,8 +6,18 @@ use std::time::{Duration, Instant};
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::Event;
-use crate::sweep::Campaign;
+use super::log::CampaignLog;
+use super::{job_label, Event};
+use crate::sweep::{Campaign, Job};
+
+/// A line to stderr that never fails: a closed pipe loses the log line, and
+/// the campaign goes on (the campaign's log file keeps it).
+macro_rules! log_line {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($arg)*);
+    }};
+}
 
 /// Human-readable duration: `1h02m`, `3m05s`, `12.3s`.
 pub fn human_duration(seconds: f64) -> String {
@@ -29,8 +39,13 @@ pub fn human_duration(seconds: f64) -> String {
 }
 
 /// Consumes events and shows them: bars on a terminal, lines elsewhere.
-pub struct Reporter<'a> {
-    campaign: &'a Campaign,
+pub struct Reporter {
+    name: String,
+    /// The campaign's log file: every line shown, and the checkpoints and
+    /// summaries a terminal does not show.
+    log: Option<CampaignLog>,
+    /// The campaign's jobs, as the events index them (adaptive batches appended).
+    jobs: Vec<Job>,
     bars: Option<Bars>,
     started: Instant,
     last_summary: Instant,
@@ -42,6 +57,8 @@ pub struct Reporter<'a> {
     finished: usize,
     failed: usize,
     to_run: usize,
+    /// Work done when this run started (for its speed).
+    start_work: f64,
 }
 
 struct Bars {
@@ -53,9 +70,9 @@ struct Bars {
 /// Work is counted in units of 1e6 particle-steps on the bars.
 const UNIT: f64 = 1e6;
 
-impl<'a> Reporter<'a> {
+impl Reporter {
     /// `terminal`: draw bars (else print log lines to stderr).
-    pub fn new(campaign: &'a Campaign, terminal: bool) -> Self {
+    pub fn new(campaign: &Campaign, terminal: bool, log: Option<CampaignLog>) -> Self {
         let total_cost = campaign.cost();
         let bars = terminal.then(|| {
             let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
@@ -75,7 +92,9 @@ impl<'a> Reporter<'a> {
             }
         });
         Reporter {
-            campaign,
+            name: campaign.spec.name.clone(),
+            log,
+            jobs: campaign.jobs.clone(),
             bars,
             started: Instant::now(),
             last_summary: Instant::now(),
@@ -86,24 +105,41 @@ impl<'a> Reporter<'a> {
             finished: 0,
             failed: 0,
             to_run: 0,
+            start_work: 0.0,
         }
     }
 
     fn label(&self, index: usize) -> String {
-        let j = &self.campaign.jobs[index];
-        format!("{} seed {}", j.rate, j.seed)
+        job_label(&self.jobs[index])
     }
 
     fn work_done(&self) -> f64 {
         self.done_cost + self.running.values().sum::<f64>()
     }
 
+    /// Show a line (above the bars, or on stderr) and log it.
     fn line(&self, text: String) {
+        self.record(&text);
         match &self.bars {
             Some(b) => {
                 let _ = b.multi.println(text);
             }
-            None => eprintln!("{text}"),
+            None => log_line!("{text}"),
+        }
+    }
+
+    /// Log a line without showing it.
+    fn record(&self, text: &str) {
+        if let Some(log) = &self.log {
+            log.line(text);
+        }
+    }
+
+    /// A line that only plain output shows (bars show it otherwise); always logged.
+    fn detail(&self, text: String) {
+        self.record(&text);
+        if self.bars.is_none() {
+            log_line!("{text}");
         }
     }
 
@@ -119,10 +155,11 @@ impl<'a> Reporter<'a> {
                 partial_cost,
             } => {
                 self.done_cost = *done_cost + *partial_cost;
+                self.start_work = self.done_cost;
                 self.to_run = *to_run;
                 let mut text = format!(
                     "{}: {jobs} jobs, {already_done} already done, {to_run} to run on {workers} worker(s)",
-                    self.campaign.spec.name
+                    self.name
                 );
                 if *skipped_failed > 0 {
                     text.push_str(&format!(
@@ -135,8 +172,19 @@ impl<'a> Reporter<'a> {
                     b.campaign.reset_eta();
                 }
             }
+            Event::JobsAdded { jobs, reason } => {
+                let cost: f64 = jobs.iter().map(|j| j.cost).sum();
+                self.total_cost += cost;
+                self.to_run += jobs.len();
+                self.jobs.extend(jobs.iter().cloned());
+                if let Some(b) = &self.bars {
+                    b.campaign
+                        .set_length((self.total_cost / UNIT).ceil() as u64);
+                }
+                self.line(format!("{reason} ({} job(s) added)", jobs.len()));
+            }
             Event::JobStarted { index, resumed_at } => {
-                let j = &self.campaign.jobs[*index];
+                let j = &self.jobs[*index];
                 let frac = resumed_at.map_or(0.0, |s| s as f64 / j.total_steps.max(1) as f64);
                 self.done_cost -= frac * j.cost;
                 self.running.insert(*index, frac * j.cost);
@@ -145,14 +193,18 @@ impl<'a> Reporter<'a> {
                     bar.set_style(
                         ProgressStyle::with_template("  {prefix:>14} {msg}").expect("template"),
                     );
-                    bar.set_prefix(format!("{} seed {}", j.rate, j.seed));
+                    bar.set_prefix(job_label(j));
                     bar.set_message(match resumed_at {
                         Some(s) => format!("resumed at step {s}"),
                         None => "starting".into(),
                     });
                     b.jobs.insert(*index, bar);
-                } else if let Some(step) = resumed_at {
-                    eprintln!("resume {} at step {step}", self.label(*index));
+                }
+                match resumed_at {
+                    Some(step) => {
+                        self.detail(format!("resume {} at step {step}", self.label(*index)))
+                    }
+                    None => self.record(&format!("start {}", self.label(*index))),
                 }
             }
             Event::JobProgress {
@@ -164,7 +216,7 @@ impl<'a> Reporter<'a> {
                 pressure_mpa,
                 steps_per_second,
             } => {
-                let j = &self.campaign.jobs[*index];
+                let j = &self.jobs[*index];
                 self.running
                     .insert(*index, j.cost * *step as f64 / (*total_steps).max(1) as f64);
                 let work = self.work_done();
@@ -181,16 +233,14 @@ impl<'a> Reporter<'a> {
                 self.maybe_summary();
             }
             Event::JobCheckpointed { index, step } => {
-                if self.bars.is_none() {
-                    eprintln!("checkpoint {} at step {step}", self.label(*index));
-                }
+                self.detail(format!("checkpoint {} at step {step}", self.label(*index)));
             }
             Event::JobFinished {
                 index,
                 wall_seconds,
                 steps,
             } => {
-                let j = &self.campaign.jobs[*index];
+                let j = &self.jobs[*index];
                 self.running.remove(index);
                 self.done_cost += j.cost;
                 self.finished += 1;
@@ -238,17 +288,33 @@ impl<'a> Reporter<'a> {
         }
     }
 
-    /// Without bars, a summary line every 30 s.
+    /// A summary every 30 s: on stderr without bars, in the log always.
+    /// The ETA runs the work left at this run's speed on the workers, and is
+    /// never shorter than the longest running job's remainder at one worker's
+    /// speed.
     fn maybe_summary(&mut self) {
-        if self.bars.is_some() || self.last_summary.elapsed() < self.summary_every {
+        if self.last_summary.elapsed() < self.summary_every {
             return;
         }
         self.last_summary = Instant::now();
         let work = self.work_done();
         let elapsed = self.started.elapsed().as_secs_f64();
         let fraction = work / self.total_cost.max(1.0);
-        eprintln!(
-            "progress: {}/{} jobs finished, {} running, {} failed, work {:.1}%, elapsed {}",
+        let done_here = (work - self.start_work).max(0.0);
+        let eta = if done_here > 0.0 && elapsed > 0.0 {
+            let speed = done_here / elapsed;
+            let per_worker = speed / self.running.len().max(1) as f64;
+            let longest = self
+                .running
+                .iter()
+                .map(|(k, done)| self.jobs[*k].cost - done)
+                .fold(0.0, f64::max);
+            human_duration(((self.total_cost - work) / speed).max(longest / per_worker))
+        } else {
+            "unknown".into()
+        };
+        let text = format!(
+            "progress: {}/{} jobs finished, {} running, {} failed, work {:.1}%, elapsed {}, ETA {eta}",
             self.finished,
             self.to_run,
             self.running.len(),
@@ -256,5 +322,6 @@ impl<'a> Reporter<'a> {
             100.0 * fraction,
             human_duration(elapsed)
         );
+        self.detail(text);
     }
 }

@@ -11,7 +11,49 @@ use crossbeam_channel::{Receiver, Sender};
 
 use super::{host_name, Counters, DbMsg, Event, Task};
 use crate::engine::{EngineError, Simulation};
-use crate::store::Store;
+use crate::store::{JobTime, Store};
+
+/// CPU time of the calling thread, in seconds (0 where the OS does not say).
+pub(crate) fn thread_cpu_seconds() -> f64 {
+    #[cfg(unix)]
+    {
+        let mut ts = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: clock_gettime writes one timespec through a valid pointer.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+        if rc == 0 {
+            return ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9;
+        }
+    }
+    0.0
+}
+
+/// Wall and thread CPU time since the last call to `take` (or since `start`).
+struct Stopwatch {
+    wall: Instant,
+    cpu: f64,
+}
+
+impl Stopwatch {
+    fn start() -> Self {
+        Stopwatch {
+            wall: Instant::now(),
+            cpu: thread_cpu_seconds(),
+        }
+    }
+
+    fn take(&mut self) -> JobTime {
+        let now = Stopwatch::start();
+        let time = JobTime {
+            wall_seconds: now.wall.duration_since(self.wall).as_secs_f64(),
+            cpu_seconds: (now.cpu - self.cpu).max(0.0),
+        };
+        *self = now;
+        time
+    }
+}
 
 /// Particle-steps per call to `Simulation::run`: about 0.1 s of work, so that
 /// stop requests and checkpoint deadlines are noticed promptly.
@@ -40,34 +82,33 @@ pub(crate) fn worker_loop(
         let index = task.index;
         let id = task.job.id.clone();
         let started = Instant::now();
+        let mut clock = Stopwatch::start();
         let outcome = catch_unwind(AssertUnwindSafe(|| {
-            run_job(&reader, &task, &db_tx, &ev_tx, &stop, every, counters)
+            run_job(
+                &reader, &task, &db_tx, &ev_tx, &stop, every, counters, &mut clock,
+            )
         }));
         Counters::add(&counters.worker_ns, started);
         let error = match outcome {
             Ok(Ok(())) => None,
             Ok(Err(e)) => Some(e),
-            Err(panic) => Some(format!(
-                "panic: {}",
-                panic
-                    .downcast_ref::<String>()
-                    .cloned()
-                    .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                    .unwrap_or_else(|| "(no message)".into())
-            )),
+            Err(panic) => Some(format!("panic: {}", crate::panic_message(&*panic))),
         };
         if let Some(error) = error {
             let _ = db_tx.send(DbMsg::Fail {
                 index,
                 id,
                 error,
-                wall: started.elapsed().as_secs_f64(),
+                time: clock.take(),
             });
         }
     }
 }
 
 /// Run one job to its end, or until a stop request; Err is the job's failure.
+/// `clock` is taken at every commit, so what it holds on return (or on a
+/// failure) is the time not yet committed.
+#[allow(clippy::too_many_arguments)]
 fn run_job(
     reader: &Store,
     task: &Task,
@@ -76,10 +117,10 @@ fn run_job(
     stop: &AtomicBool,
     every: Duration,
     counters: &Counters,
+    clock: &mut Stopwatch,
 ) -> Result<(), String> {
     let job = &task.job;
-    let mut clock = Instant::now();
-    let job_started = clock;
+    let job_started = Instant::now();
     let checkpoint = reader.checkpoint(&job.id).map_err(|e| e.to_string())?;
     let (mut sim, resumed_at) = match checkpoint {
         Some((step, bytes)) => (
@@ -103,12 +144,6 @@ fn run_job(
     let total = sim.plan().total_steps();
     let mut samples = Vec::new();
     let mut last_checkpoint = Instant::now();
-    let take_wall = |clock: &mut Instant| {
-        let now = Instant::now();
-        let w = now.duration_since(*clock).as_secs_f64();
-        *clock = now;
-        w
-    };
     loop {
         if stop.load(Ordering::SeqCst) {
             let t = Instant::now();
@@ -120,7 +155,7 @@ fn run_job(
                 step,
                 phase: sim.phase().name(),
                 bytes: sim.checkpoint(),
-                wall: take_wall(&mut clock),
+                time: clock.take(),
                 interrupted: true,
             });
             Counters::add(&counters.worker_overhead_ns, t);
@@ -149,7 +184,7 @@ fn run_job(
                 samples: std::mem::take(&mut samples),
                 step: sim.state().step,
                 bytes: sim.checkpoint(),
-                wall: take_wall(&mut clock),
+                time: clock.take(),
                 run_wall: job_started.elapsed().as_secs_f64(),
             });
             Counters::add(&counters.worker_overhead_ns, t);
@@ -163,7 +198,7 @@ fn run_job(
                 step: sim.state().step,
                 phase: sim.phase().name(),
                 bytes: sim.checkpoint(),
-                wall: take_wall(&mut clock),
+                time: clock.take(),
                 interrupted: false,
             });
             last_checkpoint = Instant::now();
@@ -185,6 +220,7 @@ pub(crate) fn writer_loop(
         let t = Instant::now();
         let (result, event) = match msg {
             DbMsg::Start { id, new_attempt } => (store.mark_running(&id, &host, new_attempt), None),
+            DbMsg::AddJobs { campaign_id, jobs } => (store.add_jobs(campaign_id, &jobs), None),
             DbMsg::Checkpoint {
                 index,
                 id,
@@ -192,11 +228,11 @@ pub(crate) fn writer_loop(
                 step,
                 phase,
                 bytes,
-                wall,
+                time,
                 interrupted,
             } => {
                 let r = store
-                    .commit_checkpoint(&id, &samples, step, phase, &bytes, wall)
+                    .commit_checkpoint(&id, &samples, step, phase, &bytes, time)
                     .and_then(|()| {
                         if interrupted {
                             store.mark_pending(&id)
@@ -217,10 +253,10 @@ pub(crate) fn writer_loop(
                 samples,
                 step,
                 bytes,
-                wall,
+                time,
                 run_wall,
             } => (
-                store.finish_job(&id, &samples, step, &bytes, wall),
+                store.finish_job(&id, &samples, step, &bytes, time),
                 Some(Event::JobFinished {
                     index,
                     wall_seconds: run_wall,
@@ -231,9 +267,9 @@ pub(crate) fn writer_loop(
                 index,
                 id,
                 error,
-                wall,
+                time,
             } => (
-                store.fail_job(&id, &error, wall),
+                store.fail_job(&id, &error, time),
                 Some(Event::JobFailed { index, error }),
             ),
         };

@@ -2,21 +2,30 @@
 
 use rusqlite::{params, OptionalExtension};
 
-use super::{Result, Store, StoreError};
-use crate::analysis::data::{CampaignData, JobCurves, RateData};
+use super::{JobStatus, Result, Store, StoreError};
+use crate::analysis::data::{CampaignData, JobCost, JobCurves, RateData};
 use crate::analysis::AnalysisReport;
 use crate::engine::units::Units;
-use crate::sweep::SweepSpec;
+use crate::sweep::{SweepSpec, Variant};
+
+/// A campaign's stored spec, expanded again: its variants and rates.
+pub struct StoredCampaign {
+    pub id: i64,
+    pub name: String,
+    pub spec: SweepSpec,
+    pub variants: Vec<Variant>,
+}
 
 impl Store {
-    /// The campaign named `name`, or the latest one: (id, name).
+    /// The current revision of the campaign named `name`, or the campaign
+    /// registered last: (id, name).
     pub fn find_campaign(&self, name: Option<&str>) -> Result<Option<(i64, String)>> {
         match name {
             None => self.latest_campaign(),
             Some(n) => self
                 .conn
                 .query_row(
-                    "SELECT id, name FROM campaigns WHERE name = ?1 ORDER BY id DESC LIMIT 1",
+                    "SELECT id, name FROM campaigns WHERE name = ?1 ORDER BY registered_seq DESC, id DESC LIMIT 1",
                     [n],
                     |r| Ok((r.get(0)?, r.get(1)?)),
                 )
@@ -25,8 +34,17 @@ impl Store {
         }
     }
 
-    /// The finished jobs of a campaign, rate by rate in spec order.
-    pub fn campaign_data(&self, campaign_id: i64) -> Result<CampaignData> {
+    /// The names of the current campaigns.
+    pub fn campaign_names(&self) -> Result<Vec<String>> {
+        Ok(self
+            .current_campaigns()?
+            .into_iter()
+            .map(|c| c.name)
+            .collect())
+    }
+
+    /// A campaign's resolved spec, parsed and expanded into its variants.
+    pub fn stored_campaign(&self, campaign_id: i64) -> Result<StoredCampaign> {
         let (name, resolved): (String, String) = self
             .conn
             .query_row(
@@ -35,65 +53,72 @@ impl Store {
                 |r| Ok((r.get(0)?, r.get(1)?)),
             )
             .map_err(|e| self.sql(e))?;
-        let spec: SweepSpec = serde_json::from_str(&resolved).map_err(|e| StoreError::Other {
+        let other = |message: String| StoreError::Other {
             path: self.path.clone(),
-            message: format!("campaign {name}: stored spec does not parse: {e}"),
+            message,
+        };
+        let spec: SweepSpec = serde_json::from_str(&resolved)
+            .map_err(|e| other(format!("campaign {name}: stored spec does not parse: {e}")))?;
+        let variants = spec.variants().map_err(|e| {
+            other(format!(
+                "campaign {name}: stored spec: {}: {}",
+                e.path, e.message
+            ))
         })?;
-        let dt_s = spec.protocol.dt_factor * Units::of(&spec.model.material).time_s;
+        Ok(StoredCampaign {
+            id: campaign_id,
+            name,
+            spec,
+            variants,
+        })
+    }
+
+    /// The finished jobs of one variant of a campaign, rate by rate in spec order.
+    pub fn campaign_data(
+        &self,
+        campaign: &StoredCampaign,
+        variant: &Variant,
+    ) -> Result<CampaignData> {
+        let spec = &campaign.spec;
+        let scene = &variant.scene;
+        let dt_s = scene.protocol.dt_factor * Units::of(&scene.model.material).time_s;
         let mut rates = Vec::new();
         let mut jobs_of = self
             .conn
-            .prepare(
-                "SELECT j.id, j.seed, j.status FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
-                 WHERE cj.campaign_id = ?1 AND cj.rate = ?2 ORDER BY j.seed",
+            .prepare_cached(
+                "SELECT j.id, j.seed, j.status, j.wall_seconds, j.cpu_seconds, j.steps * j.particles
+                 FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
+                 WHERE cj.campaign_id = ?1 AND cj.variant = ?2 AND cj.rate = ?3 ORDER BY j.seed",
             )
             .map_err(|e| self.sql(e))?;
-        let mut samples_of = self
-            .conn
-            .prepare(
-                "SELECT phase, time_ns, phase_time_ns, density, pressure_mpa, coordination
-                 FROM samples WHERE job_id = ?1 ORDER BY step",
-            )
-            .map_err(|e| self.sql(e))?;
+        type JobRowData = (String, i64, String, f64, f64, f64);
         for rate in &spec.rates {
-            let strain = spec.strain_of(rate);
-            let jobs: Vec<(String, i64, String)> = jobs_of
-                .query_map(params![campaign_id, rate.name], |r| {
-                    Ok((r.get(0)?, r.get(1)?, r.get(2)?))
+            let strain = spec.strain_of(rate, scene);
+            let jobs: Vec<JobRowData> = jobs_of
+                .query_map(params![campaign.id, variant.label, rate.name], |r| {
+                    Ok((
+                        r.get(0)?,
+                        r.get(1)?,
+                        r.get(2)?,
+                        r.get(3)?,
+                        r.get(4)?,
+                        r.get(5)?,
+                    ))
                 })
                 .map_err(|e| self.sql(e))?
                 .collect::<std::result::Result<_, _>>()
                 .map_err(|e| self.sql(e))?;
             let mut done = Vec::new();
-            for (id, seed, status) in &jobs {
-                if status != "done" {
+            for (id, seed, status, wall, cpu, particle_steps) in &jobs {
+                if JobStatus::parse(status) != Some(JobStatus::Done) {
                     continue;
                 }
-                let mut curves = JobCurves {
-                    seed: *seed as u64,
-                    ..Default::default()
+                let mut curves = self.job_curves(id, *seed as u64)?;
+                curves.cost = JobCost {
+                    wall_seconds: *wall,
+                    cpu_seconds: *cpu,
+                    particle_steps: *particle_steps,
                 };
-                let rows = samples_of
-                    .query_map([id], |r| {
-                        Ok((
-                            r.get::<_, String>(0)?,
-                            r.get::<_, f64>(1)?,
-                            r.get::<_, f64>(2)?,
-                            r.get::<_, f64>(3)?,
-                            r.get::<_, f64>(4)?,
-                            r.get::<_, f64>(5)?,
-                        ))
-                    })
-                    .map_err(|e| self.sql(e))?;
-                for row in rows {
-                    let (phase, t, tp, rho, p, k) = row.map_err(|e| self.sql(e))?;
-                    match phase.as_str() {
-                        "compression" => curves.compression.push((rho, p, k)),
-                        "post_relax" => curves.relaxation.push((tp, p)),
-                        _ => {}
-                    }
-                    curves.timeline.push((t, phase, p));
-                }
                 done.push(curves);
             }
             rates.push(RateData {
@@ -105,24 +130,67 @@ impl Store {
             });
         }
         Ok(CampaignData {
-            campaign: name,
-            initial_density: spec.protocol.initial_density,
-            target_density: spec.protocol.target_density,
-            density_step: spec.protocol.sampling.density_step,
-            model: spec.model.clone(),
+            campaign: campaign.name.clone(),
+            variant: variant.label.clone(),
+            particles: scene.particles,
+            initial_density: scene.protocol.initial_density,
+            target_density: scene.protocol.target_density,
+            density_step: scene.protocol.sampling.density_step,
+            model: scene.model.clone(),
             rates,
             reference_rate: spec.analysis.reference_rate.clone(),
         })
     }
 
+    /// One job's curves from its stored samples (cost left at zero).
+    pub fn job_curves(&self, job_id: &str, seed: u64) -> Result<JobCurves> {
+        let mut samples_of = self
+            .conn
+            .prepare_cached(
+                "SELECT phase, time_ns, phase_time_ns, density, pressure_mpa, coordination
+                 FROM samples WHERE job_id = ?1 ORDER BY step",
+            )
+            .map_err(|e| self.sql(e))?;
+        let mut curves = JobCurves {
+            seed,
+            ..Default::default()
+        };
+        let rows = samples_of
+            .query_map([job_id], |r| {
+                Ok((
+                    r.get::<_, String>(0)?,
+                    r.get::<_, f64>(1)?,
+                    r.get::<_, f64>(2)?,
+                    r.get::<_, f64>(3)?,
+                    r.get::<_, f64>(4)?,
+                    r.get::<_, f64>(5)?,
+                ))
+            })
+            .map_err(|e| self.sql(e))?;
+        for row in rows {
+            let (phase, t, tp, rho, p, k) = row.map_err(|e| self.sql(e))?;
+            match phase.as_str() {
+                "compression" => curves.compression.push((rho, p, k)),
+                "post_relax" => curves.relaxation.push((tp, p)),
+                _ => {}
+            }
+            curves.timeline.push((t, phase, p));
+        }
+        Ok(curves)
+    }
+
     /// The stored report of a campaign's last analysis (read back exactly,
     /// NaN included, from its binary copy).
-    pub fn analysis_report(&self, campaign_id: i64) -> Result<Option<AnalysisReport>> {
+    pub fn analysis_report(
+        &self,
+        campaign_id: i64,
+        variant: &str,
+    ) -> Result<Option<AnalysisReport>> {
         let bytes: Option<Vec<u8>> = self
             .conn
             .query_row(
-                "SELECT report_bytes FROM analysis_reports WHERE campaign_id = ?1",
-                [campaign_id],
+                "SELECT report_bytes FROM analysis_reports WHERE campaign_id = ?1 AND variant = ?2",
+                params![campaign_id, variant],
                 |r| r.get(0),
             )
             .optional()
@@ -139,215 +207,237 @@ impl Store {
             .transpose()
     }
 
-    /// Replace a campaign's analysis results, in one transaction.
-    pub fn save_analysis(&mut self, campaign_id: i64, report: &AnalysisReport) -> Result<()> {
-        let path = self.path.clone();
-        let sql = |source| StoreError::Sql {
-            path: path.clone(),
-            source,
-        };
-        let tx = self.conn.transaction().map_err(sql)?;
-        for table in [
-            "analysis_reports",
-            "ensemble_densification",
-            "ensemble_relaxation",
-            "relaxation_fits",
-            "rate_law",
-            "rate_coefficients",
-            "dynamic_pressure",
-            "asymptote",
-            "asymptote_curve",
-            "asymptote_density_errors",
-        ] {
-            tx.execute(
-                &format!("DELETE FROM {table} WHERE campaign_id = ?1"),
-                [campaign_id],
-            )
-            .map_err(sql)?;
-        }
+    /// Replace the analysis results of one variant of a campaign, in one transaction.
+    pub fn save_analysis(
+        &mut self,
+        campaign_id: i64,
+        variant: &str,
+        report: &AnalysisReport,
+    ) -> Result<()> {
+        self.transaction(|tx| save_analysis_rows(tx, campaign_id, variant, report))
+    }
+}
+
+/// Inside a transaction: delete a variant's analysis rows and write the report's.
+fn save_analysis_rows(
+    tx: &rusqlite::Transaction,
+    campaign_id: i64,
+    variant: &str,
+    report: &AnalysisReport,
+) -> rusqlite::Result<()> {
+    for table in [
+        "analysis_reports",
+        "ensemble_densification",
+        "ensemble_relaxation",
+        "relaxation_fits",
+        "rate_law",
+        "rate_coefficients",
+        "dynamic_pressure",
+        "asymptote",
+        "asymptote_curve",
+        "asymptote_density_errors",
+    ] {
         tx.execute(
-            "INSERT INTO analysis_reports (campaign_id, created_at, options_json, report_json, report_bytes)
-             VALUES (?1, strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), ?2, ?3, ?4)",
-            params![
-                campaign_id,
-                serde_json::to_string(&report.options).expect("serialises"),
-                serde_json::to_string(report).expect("serialises"),
-                bincode::serde::encode_to_vec(report, bincode::config::standard())
-                    .expect("serialises")
-            ],
-        )
-        .map_err(sql)?;
-        let fin = |v: f64| v.is_finite().then_some(v);
-        {
-            // One row per point of each ensemble curve; the densification
-            // curves also carry the mean coordination.
-            for (table, curves) in [
-                ("ensemble_densification", &report.densification),
-                ("ensemble_relaxation", &report.relaxation),
-            ] {
-                let with_coordination = table == "ensemble_densification";
-                let mut st = tx
-                    .prepare(&format!(
-                        "INSERT INTO {table} VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7{})",
-                        if with_coordination { ", ?8" } else { "" }
-                    ))
-                    .map_err(sql)?;
-                for c in curves {
-                    for i in 0..c.x.len() {
-                        let common = params![
-                            campaign_id,
-                            c.rate,
-                            c.x[i],
-                            c.mean[i],
-                            fin(c.std[i]),
-                            fin(c.sem[i]),
-                            c.count[i] as i64
-                        ];
-                        let coordination = c.coordination.get(i).copied().and_then(fin);
-                        let mut values: Vec<&dyn rusqlite::ToSql> = common.to_vec();
-                        if with_coordination {
-                            values.push(&coordination);
-                        }
-                        st.execute(values.as_slice()).map_err(sql)?;
+            &format!("DELETE FROM {table} WHERE campaign_id = ?1 AND variant = ?2"),
+            params![campaign_id, variant],
+        )?;
+    }
+    tx.execute(
+        "INSERT INTO analysis_reports (campaign_id, variant, created_at, options_json, report_json, report_bytes)
+         VALUES (?1, ?2, strftime('%Y-%m-%dT%H:%M:%fZ', 'now'), ?3, ?4, ?5)",
+        params![
+            campaign_id,
+            variant,
+            serde_json::to_string(&report.options).expect("serialises"),
+            serde_json::to_string(report).expect("serialises"),
+            bincode::serde::encode_to_vec(report, bincode::config::standard())
+                .expect("serialises")
+        ],
+    )?;
+    let fin = |v: f64| v.is_finite().then_some(v);
+    {
+        // One row per point of each ensemble curve; the densification
+        // curves also carry the mean coordination.
+        for (table, x, curves) in [
+            ("ensemble_densification", "density", &report.densification),
+            ("ensemble_relaxation", "t_ns", &report.relaxation),
+        ] {
+            let with_coordination = table == "ensemble_densification";
+            let mut st = tx.prepare(&format!(
+                "INSERT INTO {table} (campaign_id, variant, rate, {x}, mean_mpa, std_mpa, sem_mpa, count{})
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8{})",
+                if with_coordination { ", coordination" } else { "" },
+                if with_coordination { ", ?9" } else { "" }
+            ))?;
+            for c in curves {
+                for i in 0..c.x.len() {
+                    let coordination = c.coordination.get(i).copied().and_then(fin);
+                    let count = c.count[i] as i64;
+                    let (std, sem) = (fin(c.std[i]), fin(c.sem[i]));
+                    let mut values: Vec<&dyn rusqlite::ToSql> = vec![
+                        &campaign_id,
+                        &variant,
+                        &c.rate,
+                        &c.x[i],
+                        &c.mean[i],
+                        &std,
+                        &sem,
+                        &count,
+                    ];
+                    if with_coordination {
+                        values.push(&coordination);
                     }
+                    st.execute(values.as_slice())?;
                 }
             }
-            let mut st = tx
-                .prepare(
-                    "INSERT INTO relaxation_fits VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12,
-                     ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20)",
-                )
-                .map_err(sql)?;
-            for r in &report.relaxation_fits {
-                let f = &r.fit;
-                let b = r.bootstrap_err;
-                let model = serde_json::to_value(f.model).expect("serialises");
-                st.execute(params![
-                    campaign_id,
-                    r.rate,
-                    model.as_str().unwrap_or(""),
-                    fin(f.p0),
-                    fin(f.p0_err),
-                    fin(b[0]),
-                    fin(f.p1),
-                    fin(f.p1_err),
-                    fin(b[1]),
-                    fin(f.tau1_ns),
-                    fin(f.tau1_err),
-                    fin(b[2]),
-                    fin(f.p2),
-                    fin(f.p2_err),
-                    fin(b[3]),
-                    fin(f.tau2_ns),
-                    fin(f.tau2_err),
-                    fin(b[4]),
-                    fin(f.reduced_chi2),
-                    f.note
-                ])
-                .map_err(sql)?;
-            }
         }
-        if let Some(l) = &report.rate_law {
-            tx.execute(
-                "INSERT INTO rate_law VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13,
-                 ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21, ?22, ?23, ?24)",
-                params![
-                    campaign_id,
-                    l.reference,
-                    l.window[0],
-                    l.window[1],
-                    fin(l.stage1.beta),
-                    fin(l.stage1.beta_err),
-                    fin(l.beta_bootstrap_err),
-                    fin(l.law.alpha),
-                    fin(l.law.alpha_err),
-                    fin(l.alpha_bootstrap_err),
-                    fin(l.law.alpha_interval[0]),
-                    fin(l.law.alpha_interval[1]),
-                    l.law.alpha_fixed as i64,
-                    fin(l.k_v),
-                    fin(l.k_v_err),
-                    fin(l.c0_mpa),
-                    fin(l.c0_err),
-                    fin(l.law.goodness.chi2),
-                    fin(l.law.goodness.aicc),
-                    fin(l.law.log_goodness.chi2),
-                    fin(l.law.log_goodness.aicc),
-                    fin(l.law.log_k),
-                    fin(l.law.log_k_err),
-                    l.preferred
-                ],
-            )
-            .map_err(sql)?;
-            for c in &l.coefficients {
-                tx.execute(
-                    "INSERT INTO rate_coefficients VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
-                    params![
-                        campaign_id,
-                        c.rate,
-                        c.strain_rate_per_s,
-                        fin(c.c_mpa),
-                        fin(c.c_err),
-                        fin(c.c_bootstrap_err)
-                    ],
-                )
-                .map_err(sql)?;
-            }
-            for d in &l.dynamic {
-                tx.execute(
-                    "INSERT OR REPLACE INTO dynamic_pressure VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
-                    params![
-                        campaign_id,
-                        d.rate,
-                        d.density,
-                        d.strain_rate_per_s,
-                        fin(d.data_mpa),
-                        fin(d.data_err),
-                        fin(d.model_mpa)
-                    ],
-                )
-                .map_err(sql)?;
-            }
-        }
-        if let Some(a) = &report.asymptote {
-            let [ab, bb] = report.asymptote_bootstrap_err;
-            tx.execute(
-                "INSERT INTO asymptote VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
-                params![
-                    campaign_id,
-                    a.window[0],
-                    a.window[1],
-                    a.a,
-                    fin(a.a_err),
-                    fin(ab),
-                    a.b,
-                    fin(a.b_err),
-                    fin(bb)
-                ],
-            )
-            .map_err(sql)?;
-            for &(rho, p) in &a.curve {
-                tx.execute(
-                    "INSERT OR REPLACE INTO asymptote_curve VALUES (?1, ?2, ?3)",
-                    params![campaign_id, rho, p],
-                )
-                .map_err(sql)?;
-            }
-            for e in &a.density_errors {
-                tx.execute(
-                    "INSERT INTO asymptote_density_errors VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
-                    params![
-                        campaign_id,
-                        e.rate,
-                        e.pressure_mpa,
-                        e.density,
-                        fin(e.asymptote_density),
-                        fin(e.difference)
-                    ],
-                )
-                .map_err(sql)?;
-            }
-        }
-        tx.commit().map_err(sql)
     }
+    {
+        let mut st = tx.prepare(
+            "INSERT INTO relaxation_fits (campaign_id, variant, rate, model, p0_mpa, p0_err, p0_boot,
+                p1_mpa, p1_err, p1_boot, tau1_ns, tau1_err, tau1_boot, p2_mpa, p2_err, p2_boot,
+                tau2_ns, tau2_err, tau2_boot, reduced_chi2, note)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21)",
+        )?;
+        for r in &report.relaxation_fits {
+            let f = &r.fit;
+            let b = r.bootstrap_err;
+            let model = serde_json::to_value(f.model).expect("serialises");
+            st.execute(params![
+                campaign_id,
+                variant,
+                r.rate,
+                model.as_str().unwrap_or(""),
+                fin(f.p0),
+                fin(f.p0_err),
+                fin(b[0]),
+                fin(f.p1),
+                fin(f.p1_err),
+                fin(b[1]),
+                fin(f.tau1_ns),
+                fin(f.tau1_err),
+                fin(b[2]),
+                fin(f.p2),
+                fin(f.p2_err),
+                fin(b[3]),
+                fin(f.tau2_ns),
+                fin(f.tau2_err),
+                fin(b[4]),
+                fin(f.reduced_chi2),
+                f.note
+            ])?;
+        }
+    }
+    if let Some(l) = &report.rate_law {
+        tx.execute(
+            "INSERT INTO rate_law (campaign_id, variant, reference, density_min, density_max,
+                beta, beta_err, beta_boot, alpha, alpha_err, alpha_boot, alpha_low, alpha_high, alpha_fixed,
+                k_v, k_v_err, c0_mpa, c0_err, power_chi2, power_aicc, log_chi2, log_aicc, log_k_mpa, log_k_err,
+                preferred)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19,
+                ?20, ?21, ?22, ?23, ?24, ?25)",
+            params![
+                campaign_id,
+                variant,
+                l.reference,
+                l.window[0],
+                l.window[1],
+                fin(l.stage1.beta),
+                fin(l.stage1.beta_err),
+                fin(l.beta_bootstrap_err),
+                fin(l.law.alpha),
+                fin(l.law.alpha_err),
+                fin(l.alpha_bootstrap_err),
+                fin(l.law.alpha_interval[0]),
+                fin(l.law.alpha_interval[1]),
+                l.law.alpha_fixed as i64,
+                fin(l.k_v),
+                fin(l.k_v_err),
+                fin(l.c0_mpa),
+                fin(l.c0_err),
+                fin(l.law.goodness.chi2),
+                fin(l.law.goodness.aicc),
+                fin(l.law.log_goodness.chi2),
+                fin(l.law.log_goodness.aicc),
+                fin(l.law.log_k),
+                fin(l.law.log_k_err),
+                l.preferred
+            ],
+        )?;
+        for c in &l.coefficients {
+            tx.execute(
+                "INSERT INTO rate_coefficients (campaign_id, variant, rate, strain_rate_per_s, c_mpa, c_err, c_boot)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                params![
+                    campaign_id,
+                    variant,
+                    c.rate,
+                    c.strain_rate_per_s,
+                    fin(c.c_mpa),
+                    fin(c.c_err),
+                    fin(c.c_bootstrap_err)
+                ],
+            )?;
+        }
+        for d in &l.dynamic {
+            tx.execute(
+                "INSERT OR REPLACE INTO dynamic_pressure (campaign_id, variant, rate, density, strain_rate_per_s,
+                    data_mpa, data_err, model_mpa)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                params![
+                    campaign_id,
+                    variant,
+                    d.rate,
+                    d.density,
+                    d.strain_rate_per_s,
+                    fin(d.data_mpa),
+                    fin(d.data_err),
+                    fin(d.model_mpa)
+                ],
+            )?;
+        }
+    }
+    if let Some(a) = &report.asymptote {
+        let [ab, bb] = report.asymptote_bootstrap_err;
+        tx.execute(
+            "INSERT INTO asymptote (campaign_id, variant, density_min, density_max, a, a_err, a_boot, b, b_err, b_boot)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+            params![
+                campaign_id,
+                variant,
+                a.window[0],
+                a.window[1],
+                a.a,
+                fin(a.a_err),
+                fin(ab),
+                a.b,
+                fin(a.b_err),
+                fin(bb)
+            ],
+        )?;
+        for &(rho, p) in &a.curve {
+            tx.execute(
+                "INSERT OR REPLACE INTO asymptote_curve (campaign_id, variant, density, pressure_mpa)
+                 VALUES (?1, ?2, ?3, ?4)",
+                params![campaign_id, variant, rho, p],
+            )?;
+        }
+        for e in &a.density_errors {
+            tx.execute(
+                "INSERT INTO asymptote_density_errors (campaign_id, variant, rate, pressure_mpa, density,
+                    asymptote_density, difference)
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                params![
+                    campaign_id,
+                    variant,
+                    e.rate,
+                    e.pressure_mpa,
+                    e.density,
+                    fin(e.asymptote_density),
+                    fin(e.difference)
+                ],
+            )?;
+        }
+    }
+    Ok(())
 }

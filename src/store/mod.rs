@@ -12,15 +12,18 @@ use rusqlite::{params, Connection, OpenFlags, OptionalExtension};
 use rusqlite_migration::{Migrations, M};
 
 pub mod analysis;
+pub mod compare;
 
 use crate::engine::{Sample, MODEL_VERSION};
-use crate::sweep::Campaign;
+use crate::sweep::{Campaign, Job};
 
 /// The schema, applied in order at open; append-only.
 pub fn migrations() -> Migrations<'static> {
     Migrations::new(vec![
         M::up(include_str!("../../migrations/0001_initial.sql")),
         M::up(include_str!("../../migrations/0002_analysis.sql")),
+        M::up(include_str!("../../migrations/0003_variants.sql")),
+        M::up(include_str!("../../migrations/0004_provenance.sql")),
     ])
 }
 
@@ -42,24 +45,79 @@ pub enum StoreError {
 
 pub type Result<T> = std::result::Result<T, StoreError>;
 
+/// Where a job stands; stored as text (`pending`, `running`, `done`, `failed`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum JobStatus {
+    Pending,
+    Running,
+    Done,
+    Failed,
+}
+
+impl JobStatus {
+    pub fn as_sql(self) -> &'static str {
+        match self {
+            JobStatus::Pending => "pending",
+            JobStatus::Running => "running",
+            JobStatus::Done => "done",
+            JobStatus::Failed => "failed",
+        }
+    }
+
+    pub fn parse(text: &str) -> Option<JobStatus> {
+        [
+            JobStatus::Pending,
+            JobStatus::Running,
+            JobStatus::Done,
+            JobStatus::Failed,
+        ]
+        .into_iter()
+        .find(|s| s.as_sql() == text)
+    }
+}
+
+impl rusqlite::types::FromSql for JobStatus {
+    fn column_result(v: rusqlite::types::ValueRef<'_>) -> rusqlite::types::FromSqlResult<Self> {
+        let text = v.as_str()?;
+        JobStatus::parse(text).ok_or_else(|| {
+            rusqlite::types::FromSqlError::Other(format!("unknown job status {text:?}").into())
+        })
+    }
+}
+
 /// A job as the store sees it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct JobRow {
     pub id: String,
+    pub variant: String,
     pub rate: String,
     pub seed: u64,
-    pub status: String,
+    pub status: JobStatus,
     pub attempts: u32,
     pub error: Option<String>,
     pub steps: u64,
     pub total_steps: u64,
     pub cost: f64,
     pub wall_seconds: f64,
+    pub cpu_seconds: f64,
 }
 
-/// Per-rate counts of one campaign.
+/// A current campaign: id, name, spec path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CampaignRow {
+    pub id: i64,
+    pub name: String,
+    pub spec_path: String,
+    /// The spec as resolved when it was registered.
+    pub resolved_json: String,
+    /// Earlier revisions of the same campaign (same name, another spec).
+    pub older_revisions: u64,
+}
+
+/// Per-variant and per-rate counts of one campaign.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RateProgress {
+    pub variant: String,
     pub rate: String,
     pub jobs: u64,
     pub done: u64,
@@ -159,6 +217,22 @@ impl Store {
         &self.conn
     }
 
+    /// Run `f` in one transaction, committed if it succeeds.
+    fn transaction<T>(
+        &mut self,
+        f: impl FnOnce(&rusqlite::Transaction) -> rusqlite::Result<T>,
+    ) -> Result<T> {
+        let path = self.path.clone();
+        let sql = |source| StoreError::Sql {
+            path: path.clone(),
+            source,
+        };
+        let tx = self.conn.transaction().map_err(sql)?;
+        let out = f(&tx).map_err(sql)?;
+        tx.commit().map_err(sql)?;
+        Ok(out)
+    }
+
     fn sql(&self, source: rusqlite::Error) -> StoreError {
         StoreError::Sql {
             path: self.path.clone(),
@@ -166,68 +240,88 @@ impl Store {
         }
     }
 
-    /// Record a campaign and its jobs (idempotent); returns the campaign's id.
-    /// Jobs already stored (same id) keep their status and results.
+    /// Record a campaign revision, its variants and its jobs (idempotent),
+    /// and make it the campaign's current revision; returns its id. Jobs
+    /// already stored (same id) keep their status and results.
     pub fn register(&mut self, campaign: &Campaign) -> Result<i64> {
-        let path = self.path.clone();
-        let sql = |source| StoreError::Sql {
-            path: path.clone(),
-            source,
-        };
-        let tx = self.conn.transaction().map_err(sql)?;
-        tx.execute(
-            &format!(
-                "INSERT OR IGNORE INTO campaigns (name, spec_path, spec_text, resolved_json, spec_hash, created_at, program_version, model_version)
-                 VALUES (?1, ?2, ?3, ?4, ?5, {}, ?6, ?7)",
-                now_sql()
-            ),
-            params![
-                campaign.spec.name,
-                campaign.file.display().to_string(),
-                campaign.text,
-                campaign.resolved_json,
-                campaign.hash,
-                env!("CARGO_PKG_VERSION"),
-                MODEL_VERSION
-            ],
-        )
-        .map_err(sql)?;
-        let id: i64 = tx
-            .query_row(
+        self.transaction(|tx| {
+            tx.execute(
+                &format!(
+                    "INSERT OR IGNORE INTO campaigns (name, spec_path, spec_text, resolved_json, spec_hash, created_at, program_version, model_version, build_id)
+                     VALUES (?1, ?2, ?3, ?4, ?5, {}, ?6, ?7, ?8)",
+                    now_sql()
+                ),
+                params![
+                    campaign.spec.name,
+                    campaign.file.display().to_string(),
+                    campaign.text,
+                    campaign.resolved_json,
+                    campaign.hash,
+                    env!("CARGO_PKG_VERSION"),
+                    MODEL_VERSION,
+                    crate::provenance::build_id()
+                ],
+            )?;
+            let id: i64 = tx.query_row(
                 "SELECT id FROM campaigns WHERE spec_hash = ?1",
                 [&campaign.hash],
                 |r| r.get(0),
-            )
-            .map_err(sql)?;
-        {
-            let mut job = tx
-                .prepare_cached(
-                    "INSERT OR IGNORE INTO jobs (id, strain_per_step, seed, particles, params_json, model_version, total_steps, cost)
-                     VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-                )
-                .map_err(sql)?;
-            let mut link = tx
-                .prepare_cached(
-                    "INSERT OR IGNORE INTO campaign_jobs (campaign_id, job_id, rate) VALUES (?1, ?2, ?3)",
-                )
-                .map_err(sql)?;
-            for j in &campaign.jobs {
-                job.execute(params![
-                    j.id,
-                    j.params.strain_per_step,
-                    j.seed as i64,
-                    j.params.particles as i64,
-                    serde_json::to_string(&j.params).expect("params serialise"),
-                    MODEL_VERSION,
-                    j.total_steps as i64,
-                    j.cost
-                ])
-                .map_err(sql)?;
-                link.execute(params![id, j.id, j.rate]).map_err(sql)?;
+            )?;
+            tx.execute(
+                "UPDATE campaigns SET registered_seq = (SELECT MAX(registered_seq) + 1 FROM campaigns) WHERE id = ?1",
+                [id],
+            )?;
+            let mut variant = tx.prepare_cached(
+                "INSERT OR IGNORE INTO variants (campaign_id, variant, position, assignments_json) VALUES (?1, ?2, ?3, ?4)",
+            )?;
+            for v in &campaign.variants {
+                let assignments: serde_json::Map<String, serde_json::Value> =
+                    v.assignments.iter().cloned().collect();
+                variant.execute(params![
+                    id,
+                    v.label,
+                    v.index as i64,
+                    serde_json::Value::Object(assignments).to_string()
+                ])?;
             }
-        }
-        tx.commit().map_err(sql)?;
-        Ok(id)
+            insert_jobs(tx, id, &campaign.jobs)?;
+            Ok(id)
+        })
+    }
+
+    /// Record an invocation that writes to this database (`command`: run,
+    /// analyze, compare, plot), for the campaign it concerns.
+    pub fn record_invocation(
+        &self,
+        campaign_id: Option<i64>,
+        command: &str,
+        inv: &crate::provenance::Invocation,
+    ) -> Result<()> {
+        self.conn
+            .execute(
+                &format!(
+                    "INSERT INTO invocations (at, campaign_id, command, command_line, program_version, build_id, host, pool, pid)
+                     VALUES ({}, ?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+                    now_sql()
+                ),
+                params![
+                    campaign_id,
+                    command,
+                    inv.command_line,
+                    inv.program_version,
+                    inv.build_id,
+                    inv.host,
+                    inv.pool as i64,
+                    inv.pid as i64
+                ],
+            )
+            .map_err(|e| self.sql(e))?;
+        Ok(())
+    }
+
+    /// Add jobs to a registered campaign (the later batches of an adaptive rate).
+    pub fn add_jobs(&mut self, campaign_id: i64, jobs: &[Job]) -> Result<()> {
+        self.transaction(|tx| insert_jobs(tx, campaign_id, jobs))
     }
 
     /// Jobs left `running` by a process that died are pending again (the
@@ -246,24 +340,28 @@ impl Store {
         let mut st = self
             .conn
             .prepare_cached(
-                "SELECT j.id, cj.rate, j.seed, j.status, j.attempts, j.error, j.steps, j.total_steps, j.cost, j.wall_seconds
+                "SELECT j.id, cj.variant, cj.rate, j.seed, j.status, j.attempts, j.error, j.steps, j.total_steps, j.cost,
+                        j.wall_seconds, j.cpu_seconds
                  FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
-                 WHERE cj.campaign_id = ?1 ORDER BY cj.rate, j.seed",
+                 LEFT JOIN variants v ON v.campaign_id = cj.campaign_id AND v.variant = cj.variant
+                 WHERE cj.campaign_id = ?1 ORDER BY v.position, cj.rate, j.seed",
             )
             .map_err(|e| self.sql(e))?;
         let rows = st
             .query_map([campaign_id], |r| {
                 Ok(JobRow {
                     id: r.get(0)?,
-                    rate: r.get(1)?,
-                    seed: r.get::<_, i64>(2)? as u64,
-                    status: r.get(3)?,
-                    attempts: r.get(4)?,
-                    error: r.get(5)?,
-                    steps: r.get::<_, i64>(6)? as u64,
-                    total_steps: r.get::<_, i64>(7)? as u64,
-                    cost: r.get(8)?,
-                    wall_seconds: r.get(9)?,
+                    variant: r.get(1)?,
+                    rate: r.get(2)?,
+                    seed: r.get::<_, i64>(3)? as u64,
+                    status: r.get(4)?,
+                    attempts: r.get(5)?,
+                    error: r.get(6)?,
+                    steps: r.get::<_, i64>(7)? as u64,
+                    total_steps: r.get::<_, i64>(8)? as u64,
+                    cost: r.get(9)?,
+                    wall_seconds: r.get(10)?,
+                    cpu_seconds: r.get(11)?,
                 })
             })
             .map_err(|e| self.sql(e))?;
@@ -271,14 +369,46 @@ impl Store {
             .map_err(|e| self.sql(e))
     }
 
-    /// The latest campaign in the database (by id), if any.
+    /// The campaign registered last (its current revision), if any.
     pub fn latest_campaign(&self) -> Result<Option<(i64, String)>> {
         self.conn
             .query_row(
-                "SELECT id, name FROM campaigns ORDER BY id DESC LIMIT 1",
+                "SELECT id, name FROM campaigns ORDER BY registered_seq DESC, id DESC LIMIT 1",
                 [],
                 |r| Ok((r.get(0)?, r.get(1)?)),
             )
+            .optional()
+            .map_err(|e| self.sql(e))
+    }
+
+    /// Status and steps done of each of these jobs that the database holds.
+    pub fn job_progress<'a>(
+        &self,
+        ids: impl IntoIterator<Item = &'a str>,
+    ) -> Result<std::collections::HashMap<String, (JobStatus, u64)>> {
+        let mut st = self
+            .conn
+            .prepare_cached("SELECT status, steps FROM jobs WHERE id = ?1")
+            .map_err(|e| self.sql(e))?;
+        let mut out = std::collections::HashMap::new();
+        for id in ids {
+            let row = st
+                .query_row([id], |r| Ok((r.get(0)?, r.get::<_, i64>(1)? as u64)))
+                .optional()
+                .map_err(|e| self.sql(e))?;
+            if let Some(row) = row {
+                out.insert(id.to_string(), row);
+            }
+        }
+        Ok(out)
+    }
+
+    /// A job's status, if the job is stored.
+    pub fn job_status(&self, job_id: &str) -> Result<Option<JobStatus>> {
+        self.conn
+            .query_row("SELECT status FROM jobs WHERE id = ?1", [job_id], |r| {
+                r.get(0)
+            })
             .optional()
             .map_err(|e| self.sql(e))
     }
@@ -321,21 +451,16 @@ impl Store {
         step: u64,
         phase: &str,
         bytes: &[u8],
-        wall_seconds: f64,
+        time: JobTime,
     ) -> Result<()> {
-        let path = self.path.clone();
-        let sql = |source| StoreError::Sql {
-            path: path.clone(),
-            source,
-        };
-        let tx = self.conn.transaction().map_err(sql)?;
-        write_progress(&tx, job_id, samples, step, phase, bytes).map_err(sql)?;
-        tx.execute(
-            "UPDATE jobs SET steps = ?2, wall_seconds = wall_seconds + ?3 WHERE id = ?1",
-            params![job_id, step as i64, wall_seconds],
-        )
-        .map_err(sql)?;
-        tx.commit().map_err(sql)
+        self.transaction(|tx| {
+            write_progress(tx, job_id, samples, step, phase, bytes)?;
+            tx.execute(
+                "UPDATE jobs SET steps = ?2, wall_seconds = wall_seconds + ?3, cpu_seconds = cpu_seconds + ?4 WHERE id = ?1",
+                params![job_id, step as i64, time.wall_seconds, time.cpu_seconds],
+            )?;
+            Ok(())
+        })
     }
 
     /// One transaction: the last samples, the final state, status done, and the
@@ -346,26 +471,22 @@ impl Store {
         samples: &[Sample],
         step: u64,
         bytes: &[u8],
-        wall_seconds: f64,
+        time: JobTime,
     ) -> Result<()> {
-        let path = self.path.clone();
-        let sql = |source| StoreError::Sql {
-            path: path.clone(),
-            source,
-        };
-        let tx = self.conn.transaction().map_err(sql)?;
-        write_progress(&tx, job_id, samples, step, "done", bytes).map_err(sql)?;
+        self.transaction(|tx| {
+        write_progress(tx, job_id, samples, step, "done", bytes)?;
         tx.execute(
             &format!(
                 "UPDATE jobs SET status = 'done', steps = ?2, wall_seconds = wall_seconds + ?3,
-                    finished_at = {}, error = NULL WHERE id = ?1",
+                    cpu_seconds = cpu_seconds + ?4, finished_at = {}, error = NULL WHERE id = ?1",
                 now_sql()
             ),
-            params![job_id, step as i64, wall_seconds],
-        )
-        .map_err(sql)?;
+            params![job_id, step as i64, time.wall_seconds, time.cpu_seconds],
+        )?;
         tx.execute(
-            "INSERT OR REPLACE INTO job_summaries
+            "INSERT OR REPLACE INTO job_summaries (job_id, pressure_end_compression_mpa, pressure_end_relaxation_mpa,
+                peak_pressure_mpa, final_density, final_coordination, final_bonds, wall_seconds, ns_per_particle_step,
+                cpu_seconds, cpu_ns_per_particle_step)
              SELECT j.id,
                 (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'compression' ORDER BY step DESC LIMIT 1),
                 (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'post_relax' ORDER BY step DESC LIMIT 1),
@@ -374,25 +495,27 @@ impl Store {
                 (SELECT coordination FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
                 (SELECT bonds FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
                 j.wall_seconds,
-                j.wall_seconds * 1e9 / MAX(j.steps * j.particles, 1)
+                j.wall_seconds * 1e9 / MAX(j.steps * j.particles, 1),
+                j.cpu_seconds,
+                j.cpu_seconds * 1e9 / MAX(j.steps * j.particles, 1)
              FROM jobs j WHERE j.id = ?1",
             [job_id],
-        )
-        .map_err(sql)?;
-        tx.commit().map_err(sql)
+        )?;
+        Ok(())
+        })
     }
 
     /// Mark a job failed with its message; its last checkpoint stays, so a
     /// retry resumes from there.
-    pub fn fail_job(&self, job_id: &str, error: &str, wall_seconds: f64) -> Result<()> {
+    pub fn fail_job(&self, job_id: &str, error: &str, time: JobTime) -> Result<()> {
         self.conn
             .execute(
                 &format!(
                     "UPDATE jobs SET status = 'failed', error = ?2, wall_seconds = wall_seconds + ?3,
-                        finished_at = {} WHERE id = ?1",
+                        cpu_seconds = cpu_seconds + ?4, finished_at = {} WHERE id = ?1",
                     now_sql()
                 ),
-                params![job_id, error, wall_seconds],
+                params![job_id, error, time.wall_seconds, time.cpu_seconds],
             )
             .map_err(|e| self.sql(e))?;
         Ok(())
@@ -409,38 +532,115 @@ impl Store {
         Ok(())
     }
 
-    /// Per-rate progress of a campaign.
-    pub fn progress(&self, campaign_id: i64) -> Result<Vec<RateProgress>> {
+    /// The current revision of every campaign, in the order first registered.
+    pub fn current_campaigns(&self) -> Result<Vec<CampaignRow>> {
         let mut st = self
             .conn
-            .prepare_cached(
-                "SELECT cj.rate, COUNT(*),
-                    SUM(j.status = 'done'), SUM(j.status = 'running'), SUM(j.status = 'pending'), SUM(j.status = 'failed'),
-                    SUM(j.cost),
-                    SUM(CASE WHEN j.status = 'done' THEN j.cost ELSE j.cost * j.steps / MAX(j.total_steps, 1) END),
-                    SUM(j.wall_seconds)
-                 FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
-                 WHERE cj.campaign_id = ?1 GROUP BY cj.rate ORDER BY MIN(j.strain_per_step) DESC",
+            .prepare(
+                "SELECT c.id, c.name, c.spec_path, c.resolved_json,
+                        (SELECT COUNT(*) FROM campaigns o WHERE o.name = c.name AND o.id <> c.id)
+                 FROM current_campaigns c
+                 ORDER BY (SELECT MIN(f.id) FROM campaigns f WHERE f.name = c.name)",
             )
             .map_err(|e| self.sql(e))?;
         let rows = st
-            .query_map([campaign_id], |r| {
-                Ok(RateProgress {
-                    rate: r.get(0)?,
-                    jobs: r.get::<_, i64>(1)? as u64,
-                    done: r.get::<_, i64>(2)? as u64,
-                    running: r.get::<_, i64>(3)? as u64,
-                    pending: r.get::<_, i64>(4)? as u64,
-                    failed: r.get::<_, i64>(5)? as u64,
-                    cost: r.get(6)?,
-                    cost_done: r.get(7)?,
-                    wall_seconds: r.get(8)?,
+            .query_map([], |r| {
+                Ok(CampaignRow {
+                    id: r.get(0)?,
+                    name: r.get(1)?,
+                    spec_path: r.get(2)?,
+                    resolved_json: r.get(3)?,
+                    older_revisions: r.get::<_, i64>(4)? as u64,
                 })
             })
             .map_err(|e| self.sql(e))?;
         rows.collect::<std::result::Result<_, _>>()
             .map_err(|e| self.sql(e))
     }
+
+    /// The labels of a campaign's variants, in the spec's order.
+    pub fn variants(&self, campaign_id: i64) -> Result<Vec<String>> {
+        let mut st = self
+            .conn
+            .prepare_cached("SELECT variant FROM variants WHERE campaign_id = ?1 ORDER BY position")
+            .map_err(|e| self.sql(e))?;
+        let rows = st
+            .query_map([campaign_id], |r| r.get(0))
+            .map_err(|e| self.sql(e))?;
+        rows.collect::<std::result::Result<_, _>>()
+            .map_err(|e| self.sql(e))
+    }
+
+    /// Progress of a campaign per variant (spec order) and rate (fastest first).
+    pub fn progress(&self, campaign_id: i64) -> Result<Vec<RateProgress>> {
+        let mut st = self
+            .conn
+            .prepare_cached(
+                "SELECT cj.variant, cj.rate, COUNT(*),
+                    SUM(j.status = 'done'), SUM(j.status = 'running'), SUM(j.status = 'pending'), SUM(j.status = 'failed'),
+                    SUM(j.cost),
+                    SUM(CASE WHEN j.status = 'done' THEN j.cost ELSE j.cost * j.steps / MAX(j.total_steps, 1) END),
+                    SUM(j.wall_seconds)
+                 FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
+                 LEFT JOIN variants v ON v.campaign_id = cj.campaign_id AND v.variant = cj.variant
+                 WHERE cj.campaign_id = ?1 GROUP BY cj.variant, cj.rate
+                 ORDER BY MIN(v.position), MIN(j.strain_per_step) DESC",
+            )
+            .map_err(|e| self.sql(e))?;
+        let rows = st
+            .query_map([campaign_id], |r| {
+                Ok(RateProgress {
+                    variant: r.get(0)?,
+                    rate: r.get(1)?,
+                    jobs: r.get::<_, i64>(2)? as u64,
+                    done: r.get::<_, i64>(3)? as u64,
+                    running: r.get::<_, i64>(4)? as u64,
+                    pending: r.get::<_, i64>(5)? as u64,
+                    failed: r.get::<_, i64>(6)? as u64,
+                    cost: r.get(7)?,
+                    cost_done: r.get(8)?,
+                    wall_seconds: r.get(9)?,
+                })
+            })
+            .map_err(|e| self.sql(e))?;
+        rows.collect::<std::result::Result<_, _>>()
+            .map_err(|e| self.sql(e))
+    }
+}
+
+/// Time a job spent since its last commit: wall clock, and the CPU time of
+/// the worker thread that ran it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JobTime {
+    pub wall_seconds: f64,
+    pub cpu_seconds: f64,
+}
+
+/// Inside a transaction: the jobs (kept if already stored) and their links to
+/// the campaign under their variant and rate.
+fn insert_jobs(tx: &rusqlite::Transaction, campaign_id: i64, jobs: &[Job]) -> rusqlite::Result<()> {
+    let mut job = tx.prepare_cached(
+        "INSERT OR IGNORE INTO jobs (id, strain_per_step, seed, particles, params_json, model_version, total_steps, cost)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+    )?;
+    let mut link = tx.prepare_cached(
+        "INSERT INTO campaign_jobs (campaign_id, job_id, rate, variant) VALUES (?1, ?2, ?3, ?4)
+         ON CONFLICT (campaign_id, job_id) DO UPDATE SET rate = excluded.rate, variant = excluded.variant",
+    )?;
+    for j in jobs {
+        job.execute(params![
+            j.id,
+            j.params.strain_per_step,
+            j.seed as i64,
+            j.params.particles as i64,
+            serde_json::to_string(&j.params).expect("params serialise"),
+            MODEL_VERSION,
+            j.total_steps as i64,
+            j.cost
+        ])?;
+        link.execute(params![campaign_id, j.id, j.rate, j.variant])?;
+    }
+    Ok(())
 }
 
 /// Inside a transaction: the samples since the last checkpoint and the new

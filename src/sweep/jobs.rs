@@ -1,12 +1,15 @@
-//! Expansion of a spec into jobs, and job identity.
+//! Expansion of a spec into jobs (variant × rate × seed), and job identity.
 //!
 //! A job's id hashes its canonical resolved parameters (model, protocol, N,
 //! rate as strain per step, seed) with [`MODEL_VERSION`]; nothing else (pool
-//! size, progress, paths) enters it. The same spec always yields the same ids;
-//! a changed parameter yields new jobs and leaves stored results alone.
+//! size, progress, paths, the variant's label or the campaign) enters it. The
+//! same spec always yields the same ids; a changed parameter yields new jobs
+//! and leaves stored results alone; a job that two variants or two campaigns
+//! share is one job, run once.
 
 use std::path::{Path, PathBuf};
 
+use super::axes::Variant;
 use super::spec::{SpecError, SweepSpec};
 use crate::engine::{JobParams, PhasePlan, MODEL_VERSION};
 
@@ -14,6 +17,8 @@ use crate::engine::{JobParams, PhasePlan, MODEL_VERSION};
 #[derive(Clone, Debug, PartialEq)]
 pub struct Job {
     pub id: String,
+    /// Label of its variant ("" when the spec has no axes).
+    pub variant: String,
     /// Name of its rate in the campaign.
     pub rate: String,
     pub seed: u64,
@@ -35,7 +40,13 @@ pub struct Campaign {
     pub resolved_json: String,
     /// BLAKE3 of `resolved_json` and the model version.
     pub hash: String,
+    /// The points of the spec's axes (one, labelled "", without axes).
+    pub variants: Vec<Variant>,
+    /// Every job to run now: variant-major, then rate, then seed. An adaptive
+    /// rate has only its first batch here (the runner adds the others).
     pub jobs: Vec<Job>,
+    /// What the user should know before running (see [`SweepSpec::warnings`]).
+    pub warnings: Vec<String>,
 }
 
 /// The identity of a job: hex BLAKE3 of the model version and the canonical
@@ -62,41 +73,78 @@ impl Campaign {
         h.update(format!("sweep-campaign/model-version={MODEL_VERSION}/").as_bytes());
         h.update(resolved_json.as_bytes());
         let hash = h.finalize().to_hex().to_string();
-        let mut jobs = Vec::new();
-        for (k, rate) in resolved.rates.iter().enumerate() {
-            let strain = rate.strain_per_step.expect("resolved");
-            for seed in rate.seeds.seeds() {
-                let params = JobParams {
-                    model: resolved.model.clone(),
-                    protocol: resolved.protocol.clone(),
-                    particles: resolved.particles,
-                    strain_per_step: strain,
-                    seed,
-                };
-                let plan = PhasePlan::of(&params).map_err(|e| SpecError::Invalid {
-                    file: file.to_path_buf(),
-                    path: format!("rates[{k}]"),
-                    message: e.to_string(),
-                })?;
-                let total_steps = plan.total_steps();
-                jobs.push(Job {
-                    id: job_id(&params),
-                    rate: rate.name.clone(),
-                    seed,
-                    total_steps,
-                    cost: total_steps as f64 * params.particles as f64,
-                    params,
-                });
-            }
-        }
-        Ok(Campaign {
+        let variants = spec.variants().map_err(|e| SpecError::Invalid {
+            file: file.to_path_buf(),
+            path: e.path,
+            message: e.message,
+        })?;
+        let mut campaign = Campaign {
             file: file.to_path_buf(),
             text,
+            warnings: spec.warnings(),
             spec,
             resolved_json,
             hash,
-            jobs,
-        })
+            variants,
+            jobs: Vec::new(),
+        };
+        let mut jobs = Vec::new();
+        for v in 0..campaign.variants.len() {
+            for k in 0..campaign.spec.rates.len() {
+                let seeds = campaign.spec.rates[k].seeds.seeds();
+                jobs.extend(campaign.jobs_for(v, k, &seeds)?);
+            }
+        }
+        campaign.jobs = jobs;
+        Ok(campaign)
+    }
+
+    /// The jobs of variant `v` and rate `k` (indices) for the given seeds.
+    pub fn jobs_for(&self, v: usize, k: usize, seeds: &[u64]) -> Result<Vec<Job>, SpecError> {
+        let variant = &self.variants[v];
+        let rate = &self.spec.rates[k];
+        let scene = &variant.scene;
+        let strain = self.spec.strain_of(rate, scene);
+        let mut jobs = Vec::with_capacity(seeds.len());
+        for &seed in seeds {
+            let params = JobParams {
+                model: scene.model.clone(),
+                protocol: scene.protocol.clone(),
+                particles: scene.particles,
+                strain_per_step: strain,
+                seed,
+            };
+            let plan = PhasePlan::of(&params).map_err(|e| SpecError::Invalid {
+                file: self.file.clone(),
+                path: format!("rates[{k}]"),
+                message: if variant.label.is_empty() {
+                    e.to_string()
+                } else {
+                    format!("variant {:?}: {e}", variant.label)
+                },
+            })?;
+            let total_steps = plan.total_steps();
+            jobs.push(Job {
+                id: job_id(&params),
+                variant: variant.label.clone(),
+                rate: rate.name.clone(),
+                seed,
+                total_steps,
+                cost: total_steps as f64 * params.particles as f64,
+                params,
+            });
+        }
+        Ok(jobs)
+    }
+
+    /// Index of the variant with this label.
+    pub fn variant_index(&self, label: &str) -> Option<usize> {
+        self.variants.iter().position(|v| v.label == label)
+    }
+
+    /// Whether the spec has axes (more than the base variant).
+    pub fn has_axes(&self) -> bool {
+        !self.spec.axes.is_empty()
     }
 
     /// Total estimated cost in particle-steps.

@@ -1,11 +1,14 @@
 //! The sweep spec (JSON under `sweeps/`): model, protocol, particle count, the
-//! rates and the seeds of each rate. Errors name the file, the JSON path, what
-//! was expected and what was found; syntax errors give line and column.
+//! axes swept over them, the rates and the seeds of each rate. Errors name the
+//! file, the JSON path, what was expected and what was found; syntax errors
+//! give line and column.
 
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use super::axes::{self, Axes, Scene, Variant};
+use crate::analysis::observables::{Observable, Tolerance};
 use crate::engine::params::{JobParams, ModelParams, Protocol};
 use crate::engine::units::Units;
 
@@ -26,11 +29,71 @@ pub struct SweepSpec {
     /// Protocol and numerics; every field defaults to MODEL.md's value.
     #[serde(default)]
     pub protocol: Protocol,
+    /// Parameters swept over lists of values: each point of their product is
+    /// a variant that runs every rate and seed (see [`axes`]).
+    #[serde(default, skip_serializing_if = "Axes::is_empty")]
+    pub axes: Axes,
     /// The strain rates, each with its seeds.
     pub rates: Vec<RateSpec>,
     /// Defaults of `sweep analyze` for this campaign (not part of any job's identity).
     #[serde(default, skip_serializing_if = "AnalysisDefaults::is_empty")]
     pub analysis: AnalysisDefaults,
+    /// Defaults of `sweep compare` (not part of any job's identity).
+    #[serde(default, skip_serializing_if = "CompareDefaults::is_empty")]
+    pub compare: CompareDefaults,
+}
+
+/// Per-campaign defaults of `sweep compare`; command-line options override them.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CompareDefaults {
+    /// The reference variant, by label (default: the first value of every axis).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<String>,
+    /// Tolerance δ per observable name (`p_0.95`, `drop_pct`, …), in the
+    /// observable's own convention: a fraction of the reference's value for
+    /// relative observables, the observable's unit for absolute ones.
+    #[serde(default, skip_serializing_if = "Vec::is_empty", with = "ordered_map")]
+    pub tolerances: Vec<(String, f64)>,
+}
+
+impl CompareDefaults {
+    fn is_empty(&self) -> bool {
+        self.reference.is_none() && self.tolerances.is_empty()
+    }
+}
+
+/// A JSON object kept as an ordered list of entries.
+mod ordered_map {
+    use serde::de::{MapAccess, Visitor};
+    use serde::{Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &[(String, f64)], s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(v.len()))?;
+        for (k, x) in v {
+            m.serialize_entry(k, x)?;
+        }
+        m.end()
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<(String, f64)>, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Vec<(String, f64)>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an object mapping observable names to numbers")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+                let mut out = Vec::new();
+                while let Some(e) = map.next_entry::<String, f64>()? {
+                    out.push(e);
+                }
+                Ok(out)
+            }
+        }
+        d.deserialize_map(V)
+    }
 }
 
 /// Per-campaign defaults of the analysis; command-line options override them.
@@ -64,19 +127,112 @@ pub struct RateSpec {
     pub seeds: SeedSelection,
 }
 
-/// The seeds of a rate.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+/// The seeds of a rate: a count n (seeds 1..=n), an explicit list, or an
+/// adaptive rule that adds seeds until a standard error is reached.
+#[derive(Clone, Debug, PartialEq)]
 pub enum SeedSelection {
     Count(u64),
     List(Vec<u64>),
+    Adaptive(AdaptiveSeeds),
+}
+
+/// Seeds 1, 2, 3, … added in batches until the standard error of one
+/// observable over the finished seeds falls under a target, or `max` seeds.
+///
+/// The rule is evaluated only when a whole batch has ended (done or failed),
+/// so the seeds a campaign ends with depend on its results alone, not on the
+/// order in which workers finished or on interruptions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AdaptiveSeeds {
+    /// Target standard error of the mean, in the observable's unit (MPa for pressures).
+    #[serde(alias = "until_sem")]
+    pub until_sem_mpa: f64,
+    /// The per-job observable, e.g. `p_0.95` (see `sweep compare --help`).
+    pub observable: String,
+    /// Seeds run before the rule is first evaluated (at least 2).
+    pub min: u64,
+    /// The most seeds the rule may reach.
+    pub max: u64,
+    /// Seeds added each time the target is missed (default: `min`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub batch: Option<u64>,
+}
+
+impl AdaptiveSeeds {
+    pub fn batch(&self) -> u64 {
+        self.batch.unwrap_or(self.min).max(1)
+    }
+
+    /// The seed counts at which the rule is evaluated: min, min + batch, …, max.
+    pub fn next_count(&self, n: u64) -> u64 {
+        (n + self.batch()).min(self.max)
+    }
 }
 
 impl SeedSelection {
+    /// The seeds to run now: all of them, or the first batch of an adaptive rule.
     pub fn seeds(&self) -> Vec<u64> {
         match self {
             SeedSelection::Count(n) => (1..=*n).collect(),
             SeedSelection::List(v) => v.clone(),
+            SeedSelection::Adaptive(a) => (1..=a.min).collect(),
+        }
+    }
+
+    /// The most seeds this selection can run.
+    pub fn max_seeds(&self) -> u64 {
+        match self {
+            SeedSelection::Count(n) => *n,
+            SeedSelection::List(v) => v.len() as u64,
+            SeedSelection::Adaptive(a) => a.max,
+        }
+    }
+
+    pub fn adaptive(&self) -> Option<&AdaptiveSeeds> {
+        match self {
+            SeedSelection::Adaptive(a) => Some(a),
+            _ => None,
+        }
+    }
+}
+
+impl Serialize for SeedSelection {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            SeedSelection::Count(n) => s.serialize_u64(*n),
+            SeedSelection::List(v) => v.serialize(s),
+            SeedSelection::Adaptive(a) => a.serialize(s),
+        }
+    }
+}
+
+const SEEDS_EXPECTED: &str = "a count of seeds (a whole number from 1), a list of distinct seeds (whole numbers >= 0), or an adaptive rule {\"until_sem_mpa\": 10, \"observable\": \"p_0.95\", \"min\": 4, \"max\": 100}";
+
+impl<'de> Deserialize<'de> for SeedSelection {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let v = serde_json::Value::deserialize(d)?;
+        let bad =
+            |v: &serde_json::Value| D::Error::custom(format!("must be {SEEDS_EXPECTED}, got {v}"));
+        match &v {
+            serde_json::Value::Number(n) => {
+                n.as_u64().map(SeedSelection::Count).ok_or_else(|| bad(&v))
+            }
+            serde_json::Value::Array(items) => items
+                .iter()
+                .map(|x| x.as_u64().ok_or_else(|| bad(x)))
+                .collect::<Result<Vec<u64>, _>>()
+                .map(SeedSelection::List),
+            serde_json::Value::Object(_) => AdaptiveSeeds::deserialize(v.clone())
+                .map(SeedSelection::Adaptive)
+                .map_err(|e| {
+                    D::Error::custom(format!(
+                        "adaptive seeds: {}",
+                        axes::plain_type_message(&e.to_string())
+                    ))
+                }),
+            _ => Err(bad(&v)),
         }
     }
 }
@@ -139,7 +295,7 @@ impl SweepSpec {
                         path,
                         message: format!(
                             "{} (line {}, column {})",
-                            strip_position(&inner.to_string()),
+                            axes::plain_type_message(&strip_position(&inner.to_string())),
                             inner.line(),
                             inner.column()
                         ),
@@ -183,6 +339,7 @@ impl SweepSpec {
         probe
             .validate()
             .map_err(|e| invalid(&e.path, format!("must be {}, got {}", e.expected, e.found)))?;
+        let variants = self.variants().map_err(|e| invalid(&e.path, e.message))?;
         if let Some(r) = &self.analysis.reference_rate {
             if !self.rates.iter().any(|x| &x.name == r) {
                 let names: Vec<&str> = self.rates.iter().map(|x| x.name.as_str()).collect();
@@ -192,6 +349,37 @@ impl SweepSpec {
                         "must name one of the rates ({}), got {r:?}",
                         names.join(", ")
                     ),
+                ));
+            }
+        }
+        if let Some(r) = &self.compare.reference {
+            if !variants.iter().any(|v| &v.label == r) {
+                let labels: Vec<String> =
+                    variants.iter().map(|v| format!("{:?}", v.label)).collect();
+                return Err(invalid(
+                    "compare.reference",
+                    format!(
+                        "must name one of the variants ({}), got {r:?}",
+                        labels.join(", ")
+                    ),
+                ));
+            }
+        }
+        for (name, value) in &self.compare.tolerances {
+            let at = format!("compare.tolerances[{name:?}]");
+            if Observable::parse(name).is_none() {
+                return Err(invalid(
+                    &at,
+                    format!(
+                        "must be one of the observables ({}), got {name:?}",
+                        Observable::names().join(", ")
+                    ),
+                ));
+            }
+            if !(*value > 0.0 && value.is_finite()) {
+                return Err(invalid(
+                    &at,
+                    format!("must be a tolerance > 0, got {value}"),
                 ));
             }
         }
@@ -221,13 +409,20 @@ impl SweepSpec {
                             format!("must be > 0 (1/s), got {v}"),
                         ));
                     }
-                    let e = self.strain_for_rate(v);
-                    check_strain(e).map_err(|m| {
-                        invalid(
-                            &at("strain_rate_per_s"),
-                            format!("{m} (as strain per step)"),
-                        )
-                    })?;
+                    for variant in &variants {
+                        let e = strain_for_rate(v, &variant.scene);
+                        check_strain(e).map_err(|m| {
+                            let of = if variant.label.is_empty() {
+                                String::new()
+                            } else {
+                                format!(" in variant {:?}", variant.label)
+                            };
+                            invalid(
+                                &at("strain_rate_per_s"),
+                                format!("{m} (as strain per step{of})"),
+                            )
+                        })?;
+                    }
                 }
                 (Some(_), Some(_)) => {
                     return Err(invalid(
@@ -271,37 +466,138 @@ impl SweepSpec {
                         }
                     }
                 }
+                SeedSelection::Adaptive(a) => {
+                    let at = |field: &str| format!("rates[{k}].seeds.{field}");
+                    let observable = Observable::parse(&a.observable);
+                    match observable {
+                        Some(o) if o.per_job() => {}
+                        _ => {
+                            return Err(invalid(
+                                &at("observable"),
+                                format!(
+                                    "must be a per-job observable ({}), got {:?}",
+                                    Observable::per_job_names().join(", "),
+                                    a.observable
+                                ),
+                            ))
+                        }
+                    }
+                    if !(a.until_sem_mpa > 0.0 && a.until_sem_mpa.is_finite()) {
+                        return Err(invalid(
+                            &at("until_sem_mpa"),
+                            format!(
+                                "must be a standard error > 0 (in {}), got {}",
+                                observable.map_or("", |o| o.unit()),
+                                a.until_sem_mpa
+                            ),
+                        ));
+                    }
+                    if a.min < 2 || a.min > MAX_SEEDS {
+                        return Err(invalid(
+                            &at("min"),
+                            format!("must be in [2, {MAX_SEEDS}] (a standard error needs two seeds), got {}", a.min),
+                        ));
+                    }
+                    if a.max < a.min || a.max > MAX_SEEDS {
+                        return Err(invalid(
+                            &at("max"),
+                            format!("must be in [min = {}, {MAX_SEEDS}], got {}", a.min, a.max),
+                        ));
+                    }
+                    if a.batch == Some(0) {
+                        return Err(invalid(&at("batch"), "must be at least 1, got 0".into()));
+                    }
+                }
             }
         }
         Ok(())
     }
 
-    /// Strain per step ε of a strain rate v (1/s): v = 2ε/dt.
-    pub fn strain_for_rate(&self, rate_per_s: f64) -> f64 {
-        let dt_s = self.protocol.dt_factor * Units::of(&self.model.material).time_s;
-        0.5 * rate_per_s * dt_s
+    /// The scene the spec writes out, before any axis is applied.
+    pub fn base_scene(&self) -> Scene {
+        Scene {
+            model: self.model.clone(),
+            protocol: self.protocol.clone(),
+            particles: self.particles,
+        }
     }
 
-    /// Strain per step of rate `k` (valid spec).
-    pub fn strain_of(&self, rate: &RateSpec) -> f64 {
+    /// The spec's variants (one, with an empty label, without axes).
+    pub fn variants(&self) -> Result<Vec<Variant>, axes::AxisError> {
+        axes::variants(&self.axes, &self.base_scene())
+    }
+
+    /// Strain per step of a rate in a variant's scene (valid spec): a rate in
+    /// 1/s keeps v fixed, so its strain per step follows the variant's dt.
+    pub fn strain_of(&self, rate: &RateSpec, scene: &Scene) -> f64 {
         match (rate.strain_per_step, rate.strain_rate_per_s) {
             (Some(e), _) => e,
-            (None, Some(v)) => self.strain_for_rate(v),
+            (None, Some(v)) => strain_for_rate(v, scene),
             (None, None) => unreachable!("validated"),
         }
     }
 
-    /// The spec with every default filled in, rates as strain per step and
-    /// seeds as explicit lists: what the campaign actually runs.
+    /// What a user should know before running the spec (valid spec).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let per_step: Vec<&str> = self
+            .rates
+            .iter()
+            .filter(|r| r.strain_per_step.is_some())
+            .map(|r| r.name.as_str())
+            .collect();
+        if per_step.is_empty() {
+            return out;
+        }
+        let Ok(groups) = axes::groups(&self.axes, &self.base_scene()) else {
+            return out;
+        };
+        for axis in groups.iter().flat_map(|g| &g.axes) {
+            if axes::TIME_STEP_PATHS.contains(&axis.path.as_str()) {
+                out.push(format!(
+                    "{} changes the time step, but rate(s) {} are given as strain per step: their strain rate v = 2ε/dt changes with it (give strain_rate_per_s to keep v fixed)",
+                    axis.spec_path,
+                    per_step.join(", ")
+                ));
+            }
+        }
+        out
+    }
+
+    /// The spec with every default filled in and seeds as explicit lists (an
+    /// adaptive rule stays a rule): what the campaign actually runs. Without
+    /// axes, rates are resolved to strain per step; with axes, a rate in 1/s
+    /// stays one (its strain per step depends on the variant).
     pub fn resolved(&self) -> SweepSpec {
         let mut r = self.clone();
+        let base = self.base_scene();
         for rate in &mut r.rates {
-            rate.strain_per_step = Some(self.strain_of(rate));
-            rate.strain_rate_per_s = None;
-            rate.seeds = SeedSelection::List(rate.seeds.seeds());
+            if self.axes.is_empty() {
+                rate.strain_per_step = Some(self.strain_of(rate, &base));
+                rate.strain_rate_per_s = None;
+            }
+            if rate.seeds.adaptive().is_none() {
+                rate.seeds = SeedSelection::List(rate.seeds.seeds());
+            }
         }
         r
     }
+}
+
+/// Strain per step ε of a strain rate v (1/s) in a scene: v = 2ε/dt.
+pub fn strain_for_rate(rate_per_s: f64, scene: &Scene) -> f64 {
+    let dt_s = scene.protocol.dt_factor * Units::of(&scene.model.material).time_s;
+    0.5 * rate_per_s * dt_s
+}
+
+/// The tolerance of an observable: the spec's, else the observable's default.
+pub fn tolerance_of(spec: &CompareDefaults, observable: Observable) -> Tolerance {
+    spec.tolerances
+        .iter()
+        .rev()
+        .find(|(n, _)| Observable::parse(n) == Some(observable))
+        .map(|(_, v)| observable.default_tolerance().with_value(*v))
+        .unwrap_or_else(|| observable.default_tolerance())
 }
 
 fn check_strain(e: f64) -> Result<(), String> {

@@ -2,6 +2,8 @@
 
 #![allow(dead_code)]
 
+pub mod cli;
+
 use sweep::engine::{JobParams, Sample, Simulation};
 
 /// A short job of `particles` particles: 0.2 ns of pre-relaxation, compression

@@ -1,0 +1,394 @@
+//! `sweep compare`: every variant of a campaign against a reference variant,
+//! per rate and observable, with equivalence verdicts and costs; printed,
+//! stored and drawn as a cost/error figure with its Pareto front.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use super::analyze::{select, variant_name};
+use crate::analysis::compare::{self, CompareReport, VariantData, Verdict};
+use crate::analysis::observables::Observable;
+use crate::analysis::relaxation::RelaxationModel;
+use crate::analysis::{self, AnalysisOptions};
+use crate::plot;
+use crate::sweep::spec::tolerance_of;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Table,
+    Json,
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// Database (default: the most recently written results/*.sqlite).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Campaign name (default: the latest campaign in the database).
+    #[arg(long)]
+    pub campaign: Option<String>,
+    /// The reference variant, by label (default: the spec's
+    /// `compare.reference`, else the first value of every axis).
+    #[arg(long)]
+    pub reference: Option<String>,
+    /// Tolerance δ of an observable, NAME=VALUE (repeatable): a fraction of the
+    /// reference for p_*, k_0.95, tau*_ns (e.g. p_0.95=0.01), percentage
+    /// points for drop_pct; NAME may be "pressure" for every p_* at once.
+    #[arg(long = "tolerance", value_name = "NAME=VALUE")]
+    pub tolerances: Vec<String>,
+    /// The observable of the cost/error figure.
+    #[arg(long, default_value = "p_0.95")]
+    pub observable: String,
+    /// Directory of the cost/error figure (created if missing).
+    #[arg(long, default_value = "figures")]
+    pub out: PathBuf,
+    /// Image format of the figure.
+    #[arg(long, value_enum, default_value_t = super::plot::PlotFormat::Png)]
+    pub plot_format: super::plot::PlotFormat,
+    /// Bootstrap resamples of the relaxation fits (for the SE of τ₁, τ₂).
+    #[arg(long, default_value_t = 200)]
+    pub bootstrap: usize,
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+}
+
+/// Parse `--tolerance NAME=VALUE` into (observables, value).
+fn parse_tolerance(text: &str) -> anyhow::Result<(Vec<Observable>, f64)> {
+    let (name, value) = text.split_once('=').ok_or_else(|| {
+        anyhow::anyhow!("--tolerance: expected NAME=VALUE (e.g. p_0.95=0.01), got {text:?}")
+    })?;
+    let value: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--tolerance {name}: expected a number, got {value:?}"))?;
+    if !(value > 0.0 && value.is_finite()) {
+        anyhow::bail!("--tolerance {name}: must be > 0, got {value}");
+    }
+    let name = name.trim();
+    let observables = if name == "pressure" {
+        vec![
+            Observable::P080,
+            Observable::P085,
+            Observable::P090,
+            Observable::P095,
+            Observable::PRelaxed,
+        ]
+    } else {
+        vec![Observable::parse(name).ok_or_else(|| {
+            anyhow::anyhow!(
+                "--tolerance: unknown observable {name:?} (observables: pressure, {})",
+                Observable::names().join(", ")
+            )
+        })?]
+    };
+    Ok((observables, value))
+}
+
+pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
+    let figure_observable = Observable::parse(&args.observable).ok_or_else(|| {
+        anyhow::anyhow!(
+            "--observable: unknown observable {:?} (observables: {})",
+            args.observable,
+            Observable::names().join(", ")
+        )
+    })?;
+    let mut overrides = Vec::new();
+    for t in &args.tolerances {
+        overrides.push(parse_tolerance(t)?);
+    }
+    let db = super::resolve_db(&args.db)?;
+    let mut results = super::ResultsStore::open(&db)?;
+    let selection = select(results.store(), args.campaign.as_deref(), None, "compare")?;
+    let stored = &selection.campaign;
+    if stored.variants.len() < 2 {
+        anyhow::bail!(
+            "{}: campaign {} has one variant (no axes): nothing to compare (add \"axes\" to its spec)",
+            db.display(),
+            stored.name
+        );
+    }
+    let labels: Vec<String> = stored
+        .variants
+        .iter()
+        .map(|v| variant_name(&v.label))
+        .collect();
+    let (reference, source) = match (&args.reference, &stored.spec.compare.reference) {
+        (Some(r), _) => (r.clone(), "command line"),
+        (None, Some(r)) => (r.clone(), "spec"),
+        (None, None) => (
+            stored.variants[0].label.clone(),
+            "first value of every axis",
+        ),
+    };
+    let Some(reference_index) = selection
+        .variants
+        .iter()
+        .position(|(v, _)| v.label == reference)
+    else {
+        if stored.variants.iter().any(|v| v.label == reference) {
+            anyhow::bail!(
+                "--reference: variant {reference:?} has no finished job yet: nothing to compare with"
+            );
+        }
+        anyhow::bail!(
+            "--reference: campaign {} has no variant {reference:?} (variants: {})",
+            stored.name,
+            labels.join(", ")
+        );
+    };
+    let options = AnalysisOptions {
+        bootstrap: args.bootstrap,
+        ..AnalysisOptions::default()
+    };
+    let inputs: Vec<VariantData> = selection
+        .variants
+        .iter()
+        .map(|(v, data)| {
+            let report = analysis::analyze(data, &options);
+            let se = |boot: f64, fit: f64| if boot.is_finite() { boot } else { fit };
+            // Both amplitudes at least twice their error: the relaxation has
+            // two stages whose time scales mean something.
+            let significant = |f: &crate::analysis::RelaxationResult| {
+                let (b, x) = (f.bootstrap_err, &f.fit);
+                x.p1.abs() > 2.0 * se(b[1], x.p1_err) && x.p2.abs() > 2.0 * se(b[3], x.p2_err)
+            };
+            let relaxation_times = report
+                .relaxation_fits
+                .iter()
+                .filter(|f| f.fit.model == RelaxationModel::TwoExponentials && significant(f))
+                .map(|f| {
+                    (
+                        f.rate.clone(),
+                        [
+                            f.fit.tau1_ns,
+                            se(f.bootstrap_err[2], f.fit.tau1_err),
+                            f.fit.tau2_ns,
+                            se(f.bootstrap_err[4], f.fit.tau2_err),
+                        ],
+                    )
+                })
+                .collect();
+            VariantData {
+                label: v.label.clone(),
+                data: data.clone(),
+                relaxation_times,
+            }
+        })
+        .collect();
+    let spec_defaults = &stored.spec.compare;
+    let tolerance = |o: Observable| {
+        overrides
+            .iter()
+            .rev()
+            .find(|(os, _)| os.contains(&o))
+            .map(|(_, v)| o.default_tolerance().with_value(*v))
+            .unwrap_or_else(|| tolerance_of(spec_defaults, o))
+    };
+    let mut report = compare::compare(
+        &stored.name,
+        &inputs,
+        reference_index,
+        source,
+        &Observable::ALL,
+        &tolerance,
+    );
+    for label in &selection.empty {
+        report.notes.push(format!(
+            "variant {} has no finished job yet: not compared",
+            variant_name(label)
+        ));
+    }
+    let without_times: Vec<String> = inputs
+        .iter()
+        .flat_map(|v| {
+            v.data
+                .rates
+                .iter()
+                .filter(|r| !r.jobs.is_empty())
+                .filter(|r| !v.relaxation_times.iter().any(|(n, _)| *n == r.name))
+                .map(|r| format!("{} {}", variant_name(&v.label), r.name))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    if !without_times.is_empty() {
+        report.notes.push(format!(
+            "τ₁, τ₂ not compared where a relaxation has no two-exponential fit with both amplitudes above twice their error: {}",
+            without_times.join(", ")
+        ));
+    }
+    let options_json = serde_json::json!({
+        "reference": report.reference,
+        "reference_source": source,
+        "tolerances": Observable::ALL.iter().map(|&o| (o.name().to_string(), tolerance(o).describe(o.unit()))).collect::<std::collections::BTreeMap<_, _>>(),
+        "bootstrap": args.bootstrap,
+    })
+    .to_string();
+    results.save("compare", stored.id, "the comparison", |store| {
+        store.save_compare(stored.id, &options_json, &report)
+    })?;
+    let format = match args.plot_format {
+        super::plot::PlotFormat::Png => plot::Format::Png,
+        super::plot::PlotFormat::Svg => plot::Format::Svg,
+    };
+    let figure = plot::pareto(&report, figure_observable, &args.out, format)?;
+    match args.format {
+        Format::Json => outln!("{}", serde_json::to_string_pretty(&report)?),
+        Format::Table => out!("{}", render(&report)),
+    }
+    outln!("figure: {}", figure.display());
+    Ok(())
+}
+
+/// A number with the digits its uncertainty warrants.
+fn num(v: f64, scale: f64) -> String {
+    if !v.is_finite() {
+        return "-".into();
+    }
+    let s = if scale.is_finite() && scale > 0.0 {
+        scale
+    } else {
+        v.abs()
+    };
+    let d = if s > 0.0 {
+        (1 - s.log10().floor() as i32).clamp(0, 6) as usize
+    } else {
+        2
+    };
+    format!("{v:.d$}")
+}
+
+/// The report as tables: one per rate, then the costs.
+pub fn render(r: &CompareReport) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "campaign {}: variants against the reference {} ({})",
+        r.campaign,
+        variant_name(&r.reference),
+        r.reference_source
+    );
+    let _ = writeln!(
+        o,
+        "difference = variant − reference ± its standard error: paired over common seeds where both variants \
+         start from the same initial structures (test P), else Welch (W); bootstrap over seeds for τ (B). \
+         equivalent: the 90% CI lies inside ±δ; different: p < 0.05 after Holm–Bonferroni over {} comparisons; \
+         otherwise undecided, with the seeds per side that would decide it; r: correlation of the per-seed values",
+        r.tests
+    );
+    for n in &r.notes {
+        let _ = writeln!(o, "note: {n}");
+    }
+    let width = r
+        .costs
+        .iter()
+        .map(|c| c.variant.chars().count())
+        .chain(r.comparisons.iter().map(|c| c.variant.chars().count()))
+        .max()
+        .unwrap_or(7)
+        .max(7);
+    let mut rates: Vec<&str> = Vec::new();
+    for c in &r.comparisons {
+        if !rates.contains(&c.rate.as_str()) {
+            rates.push(&c.rate);
+        }
+    }
+    for rate in rates {
+        let _ = writeln!(o, "\nrate {rate}");
+        let _ = writeln!(
+            o,
+            "{:<width$} {:<10} {:>20} {:>20} {:>1} {:>22} {:>8} {:>24} {:>14} {:<10} {:>6}",
+            "variant",
+            "observable",
+            "reference",
+            "variant",
+            "",
+            "difference",
+            "rel.",
+            "90% CI",
+            "δ",
+            "verdict",
+            "r"
+        );
+        for c in r.comparisons.iter().filter(|c| c.rate == rate) {
+            let e = c.difference_se;
+            let unit = c.observable.unit();
+            let verdict = match (c.verdict, c.seeds_needed) {
+                (Verdict::Undecided, Some(n)) => format!("undecided ({n} seeds)"),
+                (Verdict::Undecided, None) if c.observable.per_job() && c.value.n >= 2 => {
+                    "undecided (> 1e5 seeds)".into()
+                }
+                (v, _) => v.name().to_string(),
+            };
+            let _ = writeln!(
+                o,
+                "{:<width$} {:<10} {:>20} {:>20} {:>1} {:>22} {:>8} {:>24} {:>14} {:<10} {:>6}",
+                c.variant,
+                c.observable.name(),
+                format!(
+                    "{} ± {} ({})",
+                    num(c.reference.mean, c.reference.sem),
+                    num(c.reference.sem, c.reference.sem),
+                    c.reference.n
+                ),
+                format!(
+                    "{} ± {} ({})",
+                    num(c.value.mean, c.value.sem),
+                    num(c.value.sem, c.value.sem),
+                    c.value.n
+                ),
+                match c.test.as_str() {
+                    "paired" => "P",
+                    "welch" => "W",
+                    _ => "B",
+                },
+                format!("{} ± {} {unit}", num(c.difference, e), num(e, e)),
+                if c.tolerance_rule.ends_with("points") {
+                    // An absolute tolerance: a percentage of a percentage
+                    // says nothing.
+                    "-".to_string()
+                } else {
+                    format!(
+                        "{}%",
+                        num(
+                            100.0 * c.relative_difference,
+                            100.0 * e / c.reference.mean.abs(),
+                        )
+                    )
+                },
+                format!("[{}, {}]", num(c.ci90[0], e), num(c.ci90[1], e)),
+                format!("±{} ({})", num(c.tolerance, c.tolerance), c.tolerance_rule),
+                verdict,
+                c.paired_r.map_or("-".into(), |x| format!("{x:.2}"))
+            );
+        }
+    }
+    let _ = writeln!(
+        o,
+        "\ncost (CPU time of the worker thread per job; speed-up against the reference)"
+    );
+    let _ = writeln!(
+        o,
+        "{:<width$} {:<8} {:>5} {:>18} {:>14} {:>16} {:>9}",
+        "variant", "rate", "jobs", "CPU s/job", "wall s/job", "ns/particle-step", "speed-up"
+    );
+    for c in &r.costs {
+        let _ = writeln!(
+            o,
+            "{:<width$} {:<8} {:>5} {:>18} {:>14.1} {:>16.2} {:>8.2}×",
+            c.variant,
+            c.rate,
+            c.jobs,
+            format!(
+                "{} ± {}",
+                num(c.cpu_seconds_per_job, c.cpu_seconds_sem),
+                num(c.cpu_seconds_sem, c.cpu_seconds_sem)
+            ),
+            c.wall_seconds_per_job,
+            c.ns_per_particle_step,
+            c.speedup
+        );
+    }
+    o
+}
