@@ -309,6 +309,19 @@ fn analyze_recovers_the_synthetic_campaign() {
         a.a,
         a.b
     );
+    // The curve is the high-pressure branch, from the fit window on, and runs
+    // past the target density (up to k_av = 6, the hexagonal packing), so
+    // that it reaches the highest simulated pressures.
+    assert!(a.curve[0].0 >= a.window[0], "{:?}", a.curve[0]);
+    assert!(a
+        .curve
+        .windows(2)
+        .all(|w| w[1].0 > w[0].0 && w[1].1 >= w[0].1));
+    let end = a.curve.last().unwrap().0;
+    assert!(
+        end > 0.99 && a.coordination(end) <= 6.0,
+        "ends at ρ = {end}"
+    );
     assert_eq!(r.densification.len(), 5);
     assert!(r.densification[0].count.iter().all(|&c| c == 6));
     // Reproducible: the same options give the same report (compared as JSON:

@@ -5,10 +5,14 @@ use plotters::style::{Color, BLACK};
 
 use super::render::{Axis, Figure, Layer, Panel, Stroke};
 use super::Context;
+use crate::analysis::asymptote::density_at;
 use crate::analysis::ensemble::EnsembleCurve;
 
 /// Fraction of the highest pressure shown by the zoom panel.
 const ZOOM: f64 = 0.1;
+/// The full-range panel ends here at the latest, however far the
+/// asymptote needs to go to reach the simulated pressures.
+const X_MAX: f64 = 1.0;
 
 /// v1, v3, v5 where they have data; in place of those missing (or for
 /// other names), the fastest, middle and slowest rates; fastest first.
@@ -49,7 +53,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     let mut missing = Vec::new();
     let chosen = selection(ctx);
     let rho0 = r.initial_density;
-    let x_hi = r.target_density + 0.005;
+    let mut x_hi = r.target_density + 0.005;
 
     let mut layers = Vec::new();
     let mut p_max = f64::NEG_INFINITY;
@@ -83,15 +87,73 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
             )),
         ));
     }
+    // The asymptote runs on past the target density until it reaches the
+    // highest simulated pressure, so that the density error at the highest
+    // pressures (the horizontal gap) can be seen.
     match &r.asymptote {
-        Some(a) => layers.push(Layer::guide(
-            a.curve.clone(),
-            Stroke::dashed(BLACK, 2),
-            Some(format!(
-                "asymptote: regular packing, k_av = {:.2} + {:.2}ρ²",
-                a.a, a.b
-            )),
-        )),
+        Some(a) => {
+            let top = 1.05 * p_max;
+            let reach = density_at(&a.curve, top)
+                .or_else(|| a.curve.last().map(|&(rho, _)| rho))
+                .unwrap_or(x_hi);
+            x_hi = x_hi.max((reach + 0.005).min(X_MAX));
+            layers.push(Layer::guide(
+                a.curve.clone(),
+                Stroke::dashed(BLACK, 2),
+                Some(format!(
+                    "asymptote: regular packing, k_av = {:.2} + {:.2}ρ²",
+                    a.a, a.b
+                )),
+            ));
+            let gaps: Vec<_> = a
+                .density_errors
+                .iter()
+                .filter(|e| e.asymptote_density.is_finite())
+                .filter(|e| chosen.iter().any(|c| c.rate == e.rate))
+                .collect();
+            for e in &gaps {
+                layers.push(Layer::guide(
+                    vec![
+                        (e.density, e.pressure_mpa),
+                        (e.asymptote_density, e.pressure_mpa),
+                    ],
+                    Stroke::dashed(ctx.color(&e.rate), 1),
+                    None,
+                ));
+            }
+            if !gaps.is_empty() {
+                layers.push(Layer::hollow(
+                    gaps.iter()
+                        .map(|e| (e.asymptote_density, e.pressure_mpa))
+                        .collect(),
+                    BLACK,
+                    4,
+                    Some("asymptote at each rate's highest pressure".into()),
+                ));
+                notes.push(format!(
+                    "density error at the highest pressure, ρ − ρ_asymptote: {}",
+                    gaps.iter()
+                        .map(|e| format!("{} {:+.3}", e.rate, e.difference))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            }
+            let short: Vec<_> = a
+                .density_errors
+                .iter()
+                .filter(|e| !e.asymptote_density.is_finite())
+                .filter(|e| chosen.iter().any(|c| c.rate == e.rate))
+                .map(|e| format!("{} ({:.0} MPa)", e.rate, e.pressure_mpa))
+                .collect();
+            if let (false, Some(&(rho_end, _))) = (short.is_empty(), a.curve.last()) {
+                notes.push(format!(
+                    "the asymptote stays below the highest pressure of {} up to the end of its curve, ρ = {rho_end:.3}, where k_av = {:.2} (6 is the hexagonal packing)",
+                    short.join(", "),
+                    a.coordination(rho_end)
+                ));
+            }
+            notes.extend(ctx.notes_about(&["asymptote: its high-pressure branch"]));
+        }
         None => {
             missing.push(ctx.missing("asymptote not computed", "asymptote"));
         }
