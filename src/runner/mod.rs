@@ -310,34 +310,15 @@ pub fn run_campaign(
         .spawn(move || worker::writer_loop(store, db_rx, writer_events, &writer_counters))
         .expect("spawn writer");
 
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.workers.max(1))
-        .thread_name(|k| format!("sweep-worker-{k}"))
-        .build()
-        .expect("worker pool");
-    let db_path: PathBuf = db.to_path_buf();
-    let workers = options.workers.max(1);
-    let every = options.checkpoint_every;
-    let dispatcher_stop = stop.clone();
-    let dispatcher_counters = counters.clone();
-    let dispatcher = std::thread::Builder::new()
-        .name("sweep-dispatcher".into())
-        .spawn(move || {
-            pool.scope(|s| {
-                for _ in 0..workers {
-                    let queue = queue_rx.clone();
-                    let db_tx = db_tx.clone();
-                    let ev_tx = ev_tx.clone();
-                    let stop = dispatcher_stop.clone();
-                    let db_path = db_path.clone();
-                    let counters = dispatcher_counters.clone();
-                    s.spawn(move |_| {
-                        worker::worker_loop(&db_path, queue, db_tx, ev_tx, stop, every, &counters)
-                    });
-                }
-            });
-        })
-        .expect("spawn dispatcher");
+    let dispatcher = spawn_workers(
+        db.to_path_buf(),
+        options,
+        stop.clone(),
+        counters.clone(),
+        queue_rx,
+        db_tx,
+        ev_tx,
+    );
 
     // Reporter: every event until the writer and the workers are gone.
     for ev in ev_rx.iter() {
@@ -373,93 +354,26 @@ pub fn run_campaign(
         let Some(group) = groups.iter().find(|g| g.holds(campaign, &jobs[index])) else {
             continue;
         };
-        // Add batches while the rule asks for more and nothing of them is
-        // left to run (jobs another campaign already finished count as ended).
         // A failure here stops the run cleanly (running jobs checkpoint).
-        let mut failure = None;
-        loop {
-            let evaluation = match group.evaluate(reader, campaign, &jobs) {
-                Ok(e) => e,
-                Err(e) => {
-                    failure = Some(e.to_string());
-                    break;
-                }
-            };
-            let adaptive::Decision::More(n) = evaluation.decision else {
-                break;
-            };
-            let more = match group.jobs(campaign, evaluation.seeds + 1, n) {
-                Ok(m) => m,
-                Err(e) => {
-                    failure = Some(e.to_string());
-                    break;
-                }
-            };
-            let mut known = std::collections::HashMap::new();
-            for j in &more {
-                match reader.job_status(&j.id) {
-                    Ok(Some(status)) => {
-                        known.insert(
-                            j.id.clone(),
-                            JobRow {
-                                id: j.id.clone(),
-                                variant: j.variant.clone(),
-                                rate: j.rate.clone(),
-                                seed: j.seed,
-                                status,
-                                attempts: 0,
-                                error: None,
-                                steps: 1,
-                                total_steps: j.total_steps,
-                                cost: j.cost,
-                                wall_seconds: 0.0,
-                                cpu_seconds: 0.0,
-                            },
-                        );
-                    }
-                    Ok(None) => {}
-                    Err(e) => failure = Some(e.to_string()),
-                }
-            }
-            let first = jobs.len();
-            jobs.extend(more.iter().cloned());
-            report.jobs = jobs.len();
-            report.added += more.len();
-            // Registered before any worker can take them: the writer reads
-            // its channel in order, and a worker's Start comes after.
-            let _ = db.send(DbMsg::AddJobs {
-                campaign_id,
-                jobs: more.clone(),
-            });
-            let added = tasks_of(&more, first, &known, options, &mut report);
-            report.started += added.len();
-            reporter(&Event::JobsAdded {
-                jobs: more,
-                reason: group.describe(campaign, &evaluation),
-            });
-            let queued = !added.is_empty();
-            for t in added {
-                let _ = queue.send(t);
-            }
-            if queued || failure.is_some() {
-                break;
-            }
-        }
-        if let Some(message) = failure {
-            stop.store(true, Ordering::SeqCst);
-            reporter(&Event::StoreFailed {
-                message: format!("adaptive seeds: {message}"),
-            });
-            feed = None;
-            continue;
-        }
-        match open_groups(reader, &jobs) {
+        let open = add_batches(
+            group,
+            reader,
+            campaign,
+            campaign_id,
+            &mut jobs,
+            options,
+            &mut report,
+            (queue, db),
+            reporter,
+        )
+        .and_then(|()| open_groups(reader, &jobs).map_err(|e| e.to_string()));
+        match open {
             Ok(true) => {}
             Ok(false) => feed = None,
-            Err(e) => {
+            Err(message) => {
                 stop.store(true, Ordering::SeqCst);
                 reporter(&Event::StoreFailed {
-                    message: format!("adaptive seeds: {e}"),
+                    message: format!("adaptive seeds: {message}"),
                 });
                 feed = None;
             }
@@ -477,4 +391,129 @@ pub fn run_campaign(
     };
     reporter(&Event::CampaignFinished);
     Ok(report)
+}
+
+/// The worker pool, driven from a dispatcher thread: `options.workers`
+/// workers take tasks from `queue` until it is empty and closed, or `stop`.
+fn spawn_workers(
+    db_path: PathBuf,
+    options: &RunOptions,
+    stop: Arc<AtomicBool>,
+    counters: Arc<Counters>,
+    queue: crossbeam_channel::Receiver<Task>,
+    db_tx: crossbeam_channel::Sender<DbMsg>,
+    ev_tx: crossbeam_channel::Sender<Event>,
+) -> std::thread::JoinHandle<()> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.workers.max(1))
+        .thread_name(|k| format!("sweep-worker-{k}"))
+        .build()
+        .expect("worker pool");
+    let workers = options.workers.max(1);
+    let every = options.checkpoint_every;
+    std::thread::Builder::new()
+        .name("sweep-dispatcher".into())
+        .spawn(move || {
+            pool.scope(|s| {
+                for _ in 0..workers {
+                    let queue = queue.clone();
+                    let db_tx = db_tx.clone();
+                    let ev_tx = ev_tx.clone();
+                    let stop = stop.clone();
+                    let db_path = db_path.clone();
+                    let counters = counters.clone();
+                    s.spawn(move |_| {
+                        worker::worker_loop(&db_path, queue, db_tx, ev_tx, stop, every, &counters)
+                    });
+                }
+            });
+        })
+        .expect("spawn dispatcher")
+}
+
+/// After a job of an adaptive `group` ended: add batches of seeds while its
+/// rule asks for more and nothing of them is left to run (jobs another
+/// campaign already finished count as ended). New jobs are registered with
+/// the writer before they are queued. An error stops the adaptive rule.
+#[allow(clippy::too_many_arguments)]
+fn add_batches(
+    group: &adaptive::Group,
+    reader: &Store,
+    campaign: &Campaign,
+    campaign_id: i64,
+    jobs: &mut Vec<Job>,
+    options: &RunOptions,
+    report: &mut RunReport,
+    (queue, db): (
+        &crossbeam_channel::Sender<Task>,
+        &crossbeam_channel::Sender<DbMsg>,
+    ),
+    reporter: &mut dyn FnMut(&Event),
+) -> Result<(), String> {
+    loop {
+        let evaluation = group
+            .evaluate(reader, campaign, jobs)
+            .map_err(|e| e.to_string())?;
+        let adaptive::Decision::More(n) = evaluation.decision else {
+            return Ok(());
+        };
+        let more = group
+            .jobs(campaign, evaluation.seeds + 1, n)
+            .map_err(|e| e.to_string())?;
+        let known = known_rows(reader, &more).map_err(|e| e.to_string())?;
+        let first = jobs.len();
+        jobs.extend(more.iter().cloned());
+        report.jobs = jobs.len();
+        report.added += more.len();
+        // Registered before any worker can take them: the writer reads
+        // its channel in order, and a worker's Start comes after.
+        let _ = db.send(DbMsg::AddJobs {
+            campaign_id,
+            jobs: more.clone(),
+        });
+        let added = tasks_of(&more, first, &known, options, report);
+        report.started += added.len();
+        reporter(&Event::JobsAdded {
+            jobs: more,
+            reason: group.describe(campaign, &evaluation),
+        });
+        let queued = !added.is_empty();
+        for t in added {
+            let _ = queue.send(t);
+        }
+        if queued {
+            return Ok(());
+        }
+    }
+}
+
+/// The rows of those of `jobs` the database already knows (another campaign
+/// may have run them), for `tasks_of`.
+fn known_rows(
+    reader: &Store,
+    jobs: &[Job],
+) -> Result<std::collections::HashMap<String, JobRow>, StoreError> {
+    let mut known = std::collections::HashMap::new();
+    for j in jobs {
+        if let Some(status) = reader.job_status(&j.id)? {
+            known.insert(
+                j.id.clone(),
+                JobRow {
+                    id: j.id.clone(),
+                    variant: j.variant.clone(),
+                    rate: j.rate.clone(),
+                    seed: j.seed,
+                    status,
+                    attempts: 0,
+                    error: None,
+                    steps: 1,
+                    total_steps: j.total_steps,
+                    cost: j.cost,
+                    wall_seconds: 0.0,
+                    cpu_seconds: 0.0,
+                },
+            );
+        }
+    }
+    Ok(known)
 }

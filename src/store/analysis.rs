@@ -2,9 +2,10 @@
 
 use rusqlite::{params, OptionalExtension};
 
-use super::{JobStatus, Result, Store, StoreError};
+use super::{fin, JobStatus, Result, Store, StoreError};
+use crate::analysis::asymptote::Asymptote;
 use crate::analysis::data::{CampaignData, JobCost, JobCurves, RateData};
-use crate::analysis::AnalysisReport;
+use crate::analysis::{AnalysisReport, RateLaw, RelaxationResult};
 use crate::engine::units::Units;
 use crate::sweep::{SweepSpec, Variant};
 
@@ -254,190 +255,230 @@ fn save_analysis_rows(
                 .expect("serialises")
         ],
     )?;
-    let fin = |v: f64| v.is_finite().then_some(v);
-    {
-        // One row per point of each ensemble curve; the densification
-        // curves also carry the mean coordination.
-        for (table, x, curves) in [
-            ("ensemble_densification", "density", &report.densification),
-            ("ensemble_relaxation", "t_ns", &report.relaxation),
-        ] {
-            let with_coordination = table == "ensemble_densification";
-            let mut st = tx.prepare(&format!(
-                "INSERT INTO {table} (campaign_id, variant, rate, {x}, mean_mpa, std_mpa, sem_mpa, count{})
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8{})",
-                if with_coordination { ", coordination" } else { "" },
-                if with_coordination { ", ?9" } else { "" }
-            ))?;
-            for c in curves {
-                for i in 0..c.x.len() {
-                    let coordination = c.coordination.get(i).copied().and_then(fin);
-                    let count = c.count[i] as i64;
-                    let (std, sem) = (fin(c.std[i]), fin(c.sem[i]));
-                    let mut values: Vec<&dyn rusqlite::ToSql> = vec![
-                        &campaign_id,
-                        &variant,
-                        &c.rate,
-                        &c.x[i],
-                        &c.mean[i],
-                        &std,
-                        &sem,
-                        &count,
-                    ];
-                    if with_coordination {
-                        values.push(&coordination);
-                    }
-                    st.execute(values.as_slice())?;
+    save_curves(tx, campaign_id, variant, report)?;
+    save_relaxation_fits(tx, campaign_id, variant, &report.relaxation_fits)?;
+    if let Some(l) = &report.rate_law {
+        save_rate_law(tx, campaign_id, variant, l)?;
+    }
+    if let Some(a) = &report.asymptote {
+        save_asymptote(tx, campaign_id, variant, a, report.asymptote_bootstrap_err)?;
+    }
+    Ok(())
+}
+
+/// The ensemble curves of a report, one row per point.
+fn save_curves(
+    tx: &rusqlite::Transaction,
+    campaign_id: i64,
+    variant: &str,
+    report: &AnalysisReport,
+) -> rusqlite::Result<()> {
+    // One row per point of each ensemble curve; the densification
+    // curves also carry the mean coordination.
+    for (table, x, curves) in [
+        ("ensemble_densification", "density", &report.densification),
+        ("ensemble_relaxation", "t_ns", &report.relaxation),
+    ] {
+        let with_coordination = table == "ensemble_densification";
+        let mut st = tx.prepare(&format!(
+            "INSERT INTO {table} (campaign_id, variant, rate, {x}, mean_mpa, std_mpa, sem_mpa, count{})
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8{})",
+            if with_coordination { ", coordination" } else { "" },
+            if with_coordination { ", ?9" } else { "" }
+        ))?;
+        for c in curves {
+            for i in 0..c.x.len() {
+                let coordination = c.coordination.get(i).copied().and_then(fin);
+                let count = c.count[i] as i64;
+                let (std, sem) = (fin(c.std[i]), fin(c.sem[i]));
+                let mut values: Vec<&dyn rusqlite::ToSql> = vec![
+                    &campaign_id,
+                    &variant,
+                    &c.rate,
+                    &c.x[i],
+                    &c.mean[i],
+                    &std,
+                    &sem,
+                    &count,
+                ];
+                if with_coordination {
+                    values.push(&coordination);
                 }
+                st.execute(values.as_slice())?;
             }
         }
     }
-    {
-        let mut st = tx.prepare(
-            "INSERT INTO relaxation_fits (campaign_id, variant, rate, model, p0_mpa, p0_err, p0_boot,
-                p1_mpa, p1_err, p1_boot, tau1_ns, tau1_err, tau1_boot, p2_mpa, p2_err, p2_boot,
-                tau2_ns, tau2_err, tau2_boot, reduced_chi2, note)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21)",
-        )?;
-        for r in &report.relaxation_fits {
-            let f = &r.fit;
-            let b = r.bootstrap_err;
-            let model = serde_json::to_value(f.model).expect("serialises");
-            st.execute(params![
-                campaign_id,
-                variant,
-                r.rate,
-                model.as_str().unwrap_or(""),
-                fin(f.p0),
-                fin(f.p0_err),
-                fin(b[0]),
-                fin(f.p1),
-                fin(f.p1_err),
-                fin(b[1]),
-                fin(f.tau1_ns),
-                fin(f.tau1_err),
-                fin(b[2]),
-                fin(f.p2),
-                fin(f.p2_err),
-                fin(b[3]),
-                fin(f.tau2_ns),
-                fin(f.tau2_err),
-                fin(b[4]),
-                fin(f.reduced_chi2),
-                f.note
-            ])?;
-        }
+    Ok(())
+}
+
+/// One row per relaxation fit.
+fn save_relaxation_fits(
+    tx: &rusqlite::Transaction,
+    campaign_id: i64,
+    variant: &str,
+    fits: &[RelaxationResult],
+) -> rusqlite::Result<()> {
+    let mut st = tx.prepare(
+        "INSERT INTO relaxation_fits (campaign_id, variant, rate, model, p0_mpa, p0_err, p0_boot,
+            p1_mpa, p1_err, p1_boot, tau1_ns, tau1_err, tau1_boot, p2_mpa, p2_err, p2_boot,
+            tau2_ns, tau2_err, tau2_boot, reduced_chi2, note)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19, ?20, ?21)",
+    )?;
+    for r in fits {
+        let f = &r.fit;
+        let b = r.bootstrap_err;
+        let model = serde_json::to_value(f.model).expect("serialises");
+        st.execute(params![
+            campaign_id,
+            variant,
+            r.rate,
+            model.as_str().unwrap_or(""),
+            fin(f.p0),
+            fin(f.p0_err),
+            fin(b[0]),
+            fin(f.p1),
+            fin(f.p1_err),
+            fin(b[1]),
+            fin(f.tau1_ns),
+            fin(f.tau1_err),
+            fin(b[2]),
+            fin(f.p2),
+            fin(f.p2_err),
+            fin(b[3]),
+            fin(f.tau2_ns),
+            fin(f.tau2_err),
+            fin(b[4]),
+            fin(f.reduced_chi2),
+            f.note
+        ])?;
     }
-    if let Some(l) = &report.rate_law {
+    Ok(())
+}
+
+/// The rate law, its coefficients per rate and the dynamic pressures.
+fn save_rate_law(
+    tx: &rusqlite::Transaction,
+    campaign_id: i64,
+    variant: &str,
+    l: &RateLaw,
+) -> rusqlite::Result<()> {
+    tx.execute(
+        "INSERT INTO rate_law (campaign_id, variant, reference, density_min, density_max,
+            beta, beta_err, beta_boot, alpha, alpha_err, alpha_boot, alpha_low, alpha_high, alpha_fixed,
+            k_v, k_v_err, c0_mpa, c0_err, power_chi2, power_aicc, log_chi2, log_aicc, log_k_mpa, log_k_err,
+            preferred)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19,
+            ?20, ?21, ?22, ?23, ?24, ?25)",
+        params![
+            campaign_id,
+            variant,
+            l.reference,
+            l.window[0],
+            l.window[1],
+            fin(l.stage1.beta),
+            fin(l.stage1.beta_err),
+            fin(l.beta_bootstrap_err),
+            fin(l.law.alpha),
+            fin(l.law.alpha_err),
+            fin(l.alpha_bootstrap_err),
+            fin(l.law.alpha_interval[0]),
+            fin(l.law.alpha_interval[1]),
+            l.law.alpha_fixed as i64,
+            fin(l.k_v),
+            fin(l.k_v_err),
+            fin(l.c0_mpa),
+            fin(l.c0_err),
+            fin(l.law.goodness.chi2),
+            fin(l.law.goodness.aicc),
+            fin(l.law.log_goodness.chi2),
+            fin(l.law.log_goodness.aicc),
+            fin(l.law.log_k),
+            fin(l.law.log_k_err),
+            l.preferred
+        ],
+    )?;
+    for c in &l.coefficients {
         tx.execute(
-            "INSERT INTO rate_law (campaign_id, variant, reference, density_min, density_max,
-                beta, beta_err, beta_boot, alpha, alpha_err, alpha_boot, alpha_low, alpha_high, alpha_fixed,
-                k_v, k_v_err, c0_mpa, c0_err, power_chi2, power_aicc, log_chi2, log_aicc, log_k_mpa, log_k_err,
-                preferred)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19,
-                ?20, ?21, ?22, ?23, ?24, ?25)",
+            "INSERT INTO rate_coefficients (campaign_id, variant, rate, strain_rate_per_s, c_mpa, c_err, c_boot)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
             params![
                 campaign_id,
                 variant,
-                l.reference,
-                l.window[0],
-                l.window[1],
-                fin(l.stage1.beta),
-                fin(l.stage1.beta_err),
-                fin(l.beta_bootstrap_err),
-                fin(l.law.alpha),
-                fin(l.law.alpha_err),
-                fin(l.alpha_bootstrap_err),
-                fin(l.law.alpha_interval[0]),
-                fin(l.law.alpha_interval[1]),
-                l.law.alpha_fixed as i64,
-                fin(l.k_v),
-                fin(l.k_v_err),
-                fin(l.c0_mpa),
-                fin(l.c0_err),
-                fin(l.law.goodness.chi2),
-                fin(l.law.goodness.aicc),
-                fin(l.law.log_goodness.chi2),
-                fin(l.law.log_goodness.aicc),
-                fin(l.law.log_k),
-                fin(l.law.log_k_err),
-                l.preferred
+                c.rate,
+                c.strain_rate_per_s,
+                fin(c.c_mpa),
+                fin(c.c_err),
+                fin(c.c_bootstrap_err)
             ],
         )?;
-        for c in &l.coefficients {
-            tx.execute(
-                "INSERT INTO rate_coefficients (campaign_id, variant, rate, strain_rate_per_s, c_mpa, c_err, c_boot)
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
-                params![
-                    campaign_id,
-                    variant,
-                    c.rate,
-                    c.strain_rate_per_s,
-                    fin(c.c_mpa),
-                    fin(c.c_err),
-                    fin(c.c_bootstrap_err)
-                ],
-            )?;
-        }
-        for d in &l.dynamic {
-            tx.execute(
-                "INSERT OR REPLACE INTO dynamic_pressure (campaign_id, variant, rate, density, strain_rate_per_s,
-                    data_mpa, data_err, model_mpa)
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
-                params![
-                    campaign_id,
-                    variant,
-                    d.rate,
-                    d.density,
-                    d.strain_rate_per_s,
-                    fin(d.data_mpa),
-                    fin(d.data_err),
-                    fin(d.model_mpa)
-                ],
-            )?;
-        }
     }
-    if let Some(a) = &report.asymptote {
-        let [ab, bb] = report.asymptote_bootstrap_err;
+    for d in &l.dynamic {
         tx.execute(
-            "INSERT INTO asymptote (campaign_id, variant, density_min, density_max, a, a_err, a_boot, b, b_err, b_boot)
-             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+            "INSERT OR REPLACE INTO dynamic_pressure (campaign_id, variant, rate, density, strain_rate_per_s,
+                data_mpa, data_err, model_mpa)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
             params![
                 campaign_id,
                 variant,
-                a.window[0],
-                a.window[1],
-                a.a,
-                fin(a.a_err),
-                fin(ab),
-                a.b,
-                fin(a.b_err),
-                fin(bb)
+                d.rate,
+                d.density,
+                d.strain_rate_per_s,
+                fin(d.data_mpa),
+                fin(d.data_err),
+                fin(d.model_mpa)
             ],
         )?;
-        for &(rho, p) in &a.curve {
-            tx.execute(
-                "INSERT OR REPLACE INTO asymptote_curve (campaign_id, variant, density, pressure_mpa)
-                 VALUES (?1, ?2, ?3, ?4)",
-                params![campaign_id, variant, rho, p],
-            )?;
-        }
-        for e in &a.density_errors {
-            tx.execute(
-                "INSERT INTO asymptote_density_errors (campaign_id, variant, rate, pressure_mpa, density,
-                    asymptote_density, difference)
-                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
-                params![
-                    campaign_id,
-                    variant,
-                    e.rate,
-                    e.pressure_mpa,
-                    e.density,
-                    fin(e.asymptote_density),
-                    fin(e.difference)
-                ],
-            )?;
-        }
+    }
+    Ok(())
+}
+
+/// The asymptote's coefficients, curve and density errors.
+fn save_asymptote(
+    tx: &rusqlite::Transaction,
+    campaign_id: i64,
+    variant: &str,
+    a: &Asymptote,
+    bootstrap_err: [f64; 2],
+) -> rusqlite::Result<()> {
+    let [ab, bb] = bootstrap_err;
+    tx.execute(
+        "INSERT INTO asymptote (campaign_id, variant, density_min, density_max, a, a_err, a_boot, b, b_err, b_boot)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
+        params![
+            campaign_id,
+            variant,
+            a.window[0],
+            a.window[1],
+            a.a,
+            fin(a.a_err),
+            fin(ab),
+            a.b,
+            fin(a.b_err),
+            fin(bb)
+        ],
+    )?;
+    for &(rho, p) in &a.curve {
+        tx.execute(
+            "INSERT OR REPLACE INTO asymptote_curve (campaign_id, variant, density, pressure_mpa)
+             VALUES (?1, ?2, ?3, ?4)",
+            params![campaign_id, variant, rho, p],
+        )?;
+    }
+    for e in &a.density_errors {
+        tx.execute(
+            "INSERT INTO asymptote_density_errors (campaign_id, variant, rate, pressure_mpa, density,
+                asymptote_density, difference)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+            params![
+                campaign_id,
+                variant,
+                e.rate,
+                e.pressure_mpa,
+                e.density,
+                fin(e.asymptote_density),
+                fin(e.difference)
+            ],
+        )?;
     }
     Ok(())
 }

@@ -3,7 +3,7 @@
 
 use rusqlite::params;
 
-use super::{Result, Store};
+use super::{fin, Result, Store};
 use crate::analysis::compare::CompareReport;
 
 impl Store {
@@ -40,7 +40,6 @@ fn write(
             serde_json::to_string(report).expect("serialises")
         ],
     )?;
-    let fin = |v: f64| v.is_finite().then_some(v);
     let mut st = tx.prepare(
         "INSERT INTO comparisons (campaign_id, variant, rate, observable, unit, reference,
             reference_n, reference_mean, reference_sem, variant_n, variant_mean, variant_sem,

@@ -14,6 +14,11 @@ use rusqlite_migration::{Migrations, M};
 pub mod analysis;
 pub mod compare;
 
+/// A finite value, or SQL NULL (NaN and ±∞ are not stored as numbers).
+fn fin(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
 use crate::engine::{Sample, MODEL_VERSION};
 use crate::sweep::{Campaign, Job};
 
