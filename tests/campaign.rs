@@ -382,3 +382,19 @@ fn job_identity_follows_parameters_only() {
 fn migrations_are_valid() {
     sweep::store::migrations().validate().unwrap();
 }
+
+#[test]
+fn the_eta_follows_the_jobs_that_can_run_in_parallel() {
+    use sweep::cli::campaign::makespan;
+    // One long job left: two workers do not halve it (issue 14's v5 case:
+    // 68 minutes left, not 34).
+    assert_eq!(makespan(&[68.0], 2), 68.0);
+    // Longest first on two workers: 3 | 3, then 2, 2, 2 → 7 (the best is 6;
+    // LPT stays within 4/3 of it), never below the longest job or the mean load.
+    let jobs = [2.0, 3.0, 2.0, 3.0, 2.0];
+    let m = makespan(&jobs, 2);
+    assert_eq!(m, 7.0);
+    assert!(m >= 3.0 && m >= jobs.iter().sum::<f64>() / 2.0 && m <= 6.0 * 4.0 / 3.0);
+    // More workers than jobs: the longest job.
+    assert_eq!(makespan(&jobs, 8), 3.0);
+}

@@ -39,7 +39,7 @@ pub struct AnalyzeArgs {
     #[arg(long)]
     pub alpha: Option<f64>,
     /// Bootstrap resamples over seeds (0: none).
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = super::whole_number)]
     pub bootstrap: usize,
     /// Seed of the bootstrap.
     #[arg(long, default_value_t = 1)]

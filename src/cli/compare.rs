@@ -48,7 +48,7 @@ pub struct CompareArgs {
     #[arg(long, value_enum, default_value_t = super::plot::PlotFormat::Png)]
     pub plot_format: super::plot::PlotFormat,
     /// Bootstrap resamples of the relaxation fits (for the SE of τ₁, τ₂).
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = 200, allow_hyphen_values = true, value_parser = super::whole_number)]
     pub bootstrap: usize,
     #[arg(long, value_enum, default_value_t = Format::Table)]
     pub format: Format,
