@@ -78,8 +78,10 @@ pub struct Selection {
     pub campaign: StoredCampaign,
     /// (variant, its data), in the spec's order; only variants with finished jobs.
     pub variants: Vec<(Variant, CampaignData)>,
-    /// Variants left out because none of their jobs has finished.
-    pub empty: Vec<String>,
+    /// Variants left out because none of their jobs has finished: (label,
+    /// why: "every one of its 16 jobs failed", "none of its 8 jobs has
+    /// finished yet").
+    pub empty: Vec<(String, String)>,
 }
 
 /// "dt_factor=0.02", or "(no axes)" for the single variant of a spec without axes.
@@ -139,10 +141,18 @@ pub fn select(
     };
     let mut variants = Vec::new();
     let mut empty = Vec::new();
+    let progress = store.progress(id)?;
     for v in chosen {
         let data = store.campaign_data(&stored, v)?;
         if data.rates.iter().all(|r| r.jobs.is_empty()) {
-            empty.push(v.label.clone());
+            let mine = progress.iter().filter(|p| p.variant == v.label);
+            let (jobs, failed) = mine.fold((0, 0), |(j, f), p| (j + p.jobs, f + p.failed));
+            let why = if failed == jobs && jobs > 0 {
+                format!("every one of its {jobs} jobs failed (`sweep status` says why)")
+            } else {
+                format!("none of its {jobs} jobs has finished yet")
+            };
+            empty.push((v.label.clone(), why));
         } else {
             variants.push((v.clone(), data));
         }
@@ -201,11 +211,8 @@ pub fn analyze_db(
         }
         Ok(())
     })?;
-    for label in &selection.empty {
-        errln!(
-            "note: variant {} has no finished job yet: not analysed",
-            variant_name(label)
-        );
+    for (label, why) in &selection.empty {
+        errln!("note: variant {}: {why}: not analysed", variant_name(label));
     }
     Ok(out)
 }

@@ -194,9 +194,9 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         &Observable::ALL,
         &tolerance,
     );
-    for label in &selection.empty {
+    for (label, why) in &selection.empty {
         report.notes.push(format!(
-            "variant {} has no finished job yet: not compared",
+            "variant {}: {why}: not compared",
             variant_name(label)
         ));
     }

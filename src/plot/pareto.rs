@@ -4,7 +4,7 @@
 //! decades) with ±1 SE bars (a bar that reaches zero is drawn to the foot of
 //! the axis), the Pareto front of (cost, |error|) ringed and joined by a
 //! dashed line, the tolerance δ as a horizontal line, and the reference (zero
-//! error by definition) as a vertical line at its cost.
+//! error by definition) as a larger marker at the foot of the axis.
 
 use plotters::style::{Color, RGBColor, BLACK};
 
@@ -40,7 +40,6 @@ pub(crate) fn figure(report: &CompareReport, observable: Observable) -> Figure {
             )),
         );
         panel.caption = Some(format!("rate {rate}"));
-        panel.headroom = 0.6;
         // (cost, |error| %, SE %) per variant; the reference at zero error.
         let mut points: Vec<(String, f64, f64, f64)> = Vec::new();
         let mut tolerance = f64::NAN;
@@ -81,15 +80,14 @@ pub(crate) fn figure(report: &CompareReport, observable: Observable) -> Figure {
         for (label, x, y, e) in &points {
             let c = color(label);
             if *label == report.reference {
-                panel.push(Layer::VLine {
-                    x: *x,
-                    stroke: Stroke::solid(c, 2),
-                });
-                panel.push(Layer::Key {
-                    label: format!("{label} (reference, zero error)"),
-                    stroke: Some(Stroke::solid(c, 2)),
-                    marker: None,
-                });
+                panel.push(Layer::points(
+                    vec![(*x, floor)],
+                    c,
+                    7,
+                    Some(format!(
+                        "{label} (reference: zero error, drawn at the foot)"
+                    )),
+                ));
                 continue;
             }
             if e.is_finite() && *e > 0.0 {

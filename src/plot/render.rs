@@ -427,17 +427,21 @@ fn trim(s: &str) -> String {
 }
 
 fn log_label(v: f64, plain: bool) -> String {
+    // Three significant digits, trailing zeros dropped (ticks are 1, 2, 5 ×
+    // 10^k, or nice linear steps such as 15 or 2.5 on a short log axis).
+    let sig3 = |x: f64| {
+        let decimals = (2.0 - (x.log10() + 1e-9).floor()).max(0.0) as usize;
+        trim(&format!("{x:.decimals$}"))
+    };
     if plain {
-        let decimals = (-(v + 1e-9).floor()).max(0.0) as usize;
-        return trim(&format!("{:.*}", decimals, 10f64.powf(v)));
+        return sig3(10f64.powf(v));
     }
     let k = v.round();
     if (v - k).abs() < 1e-6 {
         return format!("10{}", superscript(k as i32));
     }
-    let e = v.floor();
-    let m = 10f64.powf(v - e).round();
-    format!("{m}·10{}", superscript(e as i32))
+    let e = (v + 1e-9).floor();
+    format!("{}·10{}", sig3(10f64.powf(v - e)), superscript(e as i32))
 }
 
 fn linear_label(v: f64, decimals: usize) -> String {
@@ -501,11 +505,14 @@ fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
                 }
             }
         }
-        if v.len() < 2 {
-            minor.clone()
-        } else {
-            v
+        if v.len() < 3 {
+            // Less than a decade or so: nice linear ticks of the data
+            // (12, 14, … or 15, 20, 25), placed on the log scale.
+            let (major, fine, _) = linear_ticks(10f64.powf(lo), 10f64.powf(hi));
+            let to_log = |t: Vec<f64>| t.into_iter().filter(|x| *x > 0.0).map(f64::log10).collect();
+            return (to_log(major), to_log(fine));
         }
+        v
     };
     (major, minor)
 }
@@ -1374,5 +1381,19 @@ mod tests {
         assert_eq!(linear_label(major[4], d), "0.9");
         let (_, _, d) = linear_ticks(0.0, 17.0);
         assert_eq!(d, 1, "2.5 steps need a decimal");
+    }
+
+    #[test]
+    fn short_log_axes_get_linear_steps_with_their_own_labels() {
+        // 12.6 to 27 CPU seconds: 1-2-5 would label 20 alone.
+        let (major, _) = log_ticks(12.6f64.log10(), 27f64.log10());
+        let labels: Vec<String> = major.iter().map(|&v| log_label(v, true)).collect();
+        assert_eq!(labels, ["15", "17.5", "20", "22.5", "25"]);
+        assert_eq!(log_label(1.5f64.log10() + 9.0, false), "1.5·10⁹");
+        assert_eq!(log_label(2f64.log10() + 9.0, false), "2·10⁹");
+        assert_eq!(log_label(-3.0, true), "0.001");
+        // Wide axes keep 1, 2, 5 × 10^k.
+        let (major, _) = log_ticks(0.0, 2.0);
+        assert_eq!(major.len(), 7);
     }
 }
