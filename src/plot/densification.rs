@@ -5,7 +5,7 @@ use plotters::style::{Color, BLACK};
 
 use super::render::{Axis, Figure, Layer, Panel, Stroke};
 use super::Context;
-use crate::analysis::asymptote::density_at;
+use crate::analysis::asymptote::{density_at, Asymptote};
 use crate::analysis::ensemble::EnsembleCurve;
 
 /// Fraction of the highest pressure shown by the zoom panel.
@@ -87,72 +87,10 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
             )),
         ));
     }
-    // The asymptote runs on past the target density until it reaches the
-    // highest simulated pressure, so that the density error at the highest
-    // pressures (the horizontal gap) can be seen.
     match &r.asymptote {
         Some(a) => {
-            let top = 1.05 * p_max;
-            let reach = density_at(&a.curve, top)
-                .or_else(|| a.curve.last().map(|&(rho, _)| rho))
-                .unwrap_or(x_hi);
-            x_hi = x_hi.max((reach + 0.005).min(X_MAX));
-            layers.push(Layer::guide(
-                a.curve.clone(),
-                Stroke::dashed(BLACK, 2),
-                Some(format!(
-                    "asymptote: regular packing, k_av = {:.2} + {:.2}ρ²",
-                    a.a, a.b
-                )),
-            ));
-            let gaps: Vec<_> = a
-                .density_errors
-                .iter()
-                .filter(|e| e.asymptote_density.is_finite())
-                .filter(|e| chosen.iter().any(|c| c.rate == e.rate))
-                .collect();
-            for e in &gaps {
-                layers.push(Layer::guide(
-                    vec![
-                        (e.density, e.pressure_mpa),
-                        (e.asymptote_density, e.pressure_mpa),
-                    ],
-                    Stroke::dashed(ctx.color(&e.rate), 1),
-                    None,
-                ));
-            }
-            if !gaps.is_empty() {
-                layers.push(Layer::hollow(
-                    gaps.iter()
-                        .map(|e| (e.asymptote_density, e.pressure_mpa))
-                        .collect(),
-                    BLACK,
-                    4,
-                    Some("asymptote at each rate's highest pressure".into()),
-                ));
-                notes.push(format!(
-                    "density error at the highest pressure, ρ − ρ_asymptote: {}",
-                    gaps.iter()
-                        .map(|e| format!("{} {:+.3}", e.rate, e.difference))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ));
-            }
-            let short: Vec<_> = a
-                .density_errors
-                .iter()
-                .filter(|e| !e.asymptote_density.is_finite())
-                .filter(|e| chosen.iter().any(|c| c.rate == e.rate))
-                .map(|e| format!("{} ({:.0} MPa)", e.rate, e.pressure_mpa))
-                .collect();
-            if let (false, Some(&(rho_end, _))) = (short.is_empty(), a.curve.last()) {
-                notes.push(format!(
-                    "the asymptote stays below the highest pressure of {} up to the end of its curve, ρ = {rho_end:.3}, where k_av = {:.2} (6 is the hexagonal packing)",
-                    short.join(", "),
-                    a.coordination(rho_end)
-                ));
-            }
-            notes.extend(ctx.notes_about(&["asymptote: its high-pressure branch"]));
+            let reach = asymptote_layers(ctx, a, &chosen, p_max, &mut layers, &mut notes);
+            x_hi = x_hi.max(reach);
         }
         None => {
             missing.push(ctx.missing("asymptote not computed", "asymptote"));
@@ -228,4 +166,79 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     fig.missing = missing;
     fig.notes = notes;
     fig
+}
+
+/// The asymptote, each chosen rate's density error at its highest pressure
+/// (a horizontal gap to the asymptote, listed in the notes) and the notes on
+/// where its branch starts or why it stays below the data. The asymptote
+/// runs on past the target density until it reaches the highest simulated
+/// pressure, so that the gap can be seen: returns the density the panel must
+/// reach for that (at most `X_MAX`).
+fn asymptote_layers(
+    ctx: &Context,
+    a: &Asymptote,
+    chosen: &[&EnsembleCurve],
+    p_max: f64,
+    layers: &mut Vec<Layer>,
+    notes: &mut Vec<String>,
+) -> f64 {
+    let top = 1.05 * p_max;
+    let reach = density_at(&a.curve, top).or_else(|| a.curve.last().map(|&(rho, _)| rho));
+    layers.push(Layer::guide(
+        a.curve.clone(),
+        Stroke::dashed(BLACK, 2),
+        Some(format!(
+            "asymptote: regular packing, k_av = {:.2} + {:.2}ρ²",
+            a.a, a.b
+        )),
+    ));
+    let gaps: Vec<_> = a
+        .density_errors
+        .iter()
+        .filter(|e| e.asymptote_density.is_finite())
+        .filter(|e| chosen.iter().any(|c| c.rate == e.rate))
+        .collect();
+    for e in &gaps {
+        layers.push(Layer::guide(
+            vec![
+                (e.density, e.pressure_mpa),
+                (e.asymptote_density, e.pressure_mpa),
+            ],
+            Stroke::dashed(ctx.color(&e.rate), 1),
+            None,
+        ));
+    }
+    if !gaps.is_empty() {
+        layers.push(Layer::hollow(
+            gaps.iter()
+                .map(|e| (e.asymptote_density, e.pressure_mpa))
+                .collect(),
+            BLACK,
+            4,
+            Some("asymptote at each rate's highest pressure".into()),
+        ));
+        notes.push(format!(
+            "density error at the highest pressure, ρ − ρ_asymptote: {}",
+            gaps.iter()
+                .map(|e| format!("{} {:+.3}", e.rate, e.difference))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
+    let short: Vec<_> = a
+        .density_errors
+        .iter()
+        .filter(|e| !e.asymptote_density.is_finite())
+        .filter(|e| chosen.iter().any(|c| c.rate == e.rate))
+        .map(|e| format!("{} ({:.0} MPa)", e.rate, e.pressure_mpa))
+        .collect();
+    if let (false, Some(&(rho_end, _))) = (short.is_empty(), a.curve.last()) {
+        notes.push(format!(
+            "the asymptote stays below the highest pressure of {} up to the end of its curve, ρ = {rho_end:.3}, where k_av = {:.2} (6 is the hexagonal packing)",
+            short.join(", "),
+            a.coordination(rho_end)
+        ));
+    }
+    notes.extend(ctx.notes_about(&["asymptote: its high-pressure branch"]));
+    reach.map_or(0.0, |rho| (rho + 0.005).min(X_MAX))
 }
