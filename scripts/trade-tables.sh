@@ -17,7 +17,13 @@ db=${1:?usage: scripts/trade-tables.sh DB [OBSERVABLE...]}
 shift
 observables=("${@:-p_0.95}")
 sweep=${SWEEP:-target/release/sweep}
-reference=$("$sweep" query --db "$db" --format csv "SELECT reference FROM compare_reports" | tail -n +2)
+# The latest report only: a spec edited and run again is a new revision of
+# its campaign, with its own report.
+campaign=$("$sweep" query --db "$db" --format csv \
+  "SELECT campaign_id FROM compare_reports ORDER BY created_at DESC LIMIT 1" | tail -n +2)
+[[ -n "$campaign" ]] || { echo "$db: no compare report yet (run sweep compare --db $db)" >&2; exit 1; }
+reference=$("$sweep" query --db "$db" --format csv \
+  "SELECT reference FROM compare_reports WHERE campaign_id = $campaign" | tail -n +2)
 echo "reference: \`$reference\`"
 echo
 header="| variant | rate |"
@@ -32,6 +38,7 @@ echo "$rule---|---|"
   SELECT c.variant, c.rate, c.cpu_seconds_per_job, c.speedup
   FROM variant_costs c LEFT JOIN variants v ON v.variant = c.variant
     AND v.campaign_id = c.campaign_id
+  WHERE c.campaign_id = $campaign
   ORDER BY c.rate, v.position" | tail -n +2 |
 while IFS=, read -r variant rate cpu speedup; do
   row="| \`$variant\` | $rate |"
@@ -44,7 +51,8 @@ while IFS=, read -r variant rate cpu speedup; do
              tolerance_rule AS rule,
              CASE verdict WHEN 'equivalent' THEN 'E' WHEN 'different' THEN 'D'
                   ELSE 'U' || COALESCE(' (' || seeds_needed || ')', '') END AS verdict
-      FROM comparisons WHERE variant = '$variant' AND rate = '$rate' AND observable = '$o'" | tail -n +2)
+      FROM comparisons WHERE campaign_id = $campaign AND variant = '$variant'
+        AND rate = '$rate' AND observable = '$o'" | tail -n +2)
     if [[ -z "$cell" ]]; then
       row+=" reference | |"
     else
@@ -76,6 +84,7 @@ if [[ -n "${TARGET_SE:-}" ]]; then
                FROM comparisons WHERE observable = '$o') r
       ON r.campaign_id = k.campaign_id AND r.rate = k.rate AND r.reference = k.variant
     LEFT JOIN variants v ON v.variant = k.variant AND v.campaign_id = k.campaign_id
+    WHERE k.campaign_id = $campaign
     ORDER BY k.rate, v.position" | tail -n +2 |
   awk -F, -v se="$TARGET_SE" '{
       sd = $5 * sqrt($3); seeds = (sd / se) ^ 2; if (seeds < 2) seeds = 2
