@@ -11,6 +11,7 @@ use crate::store::analysis::StoredCampaign;
 use crate::store::Store;
 use crate::sweep::Variant;
 
+/// Output of `analyze` and `compare`: a table for people, JSON for programs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Format {
     Table,

@@ -5,21 +5,15 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use clap::{Args, ValueEnum};
+use clap::Args;
 
-use super::analyze::{select, variant_name};
+use super::analyze::{select, variant_name, Format};
 use crate::analysis::compare::{self, CompareReport, VariantData, Verdict};
 use crate::analysis::observables::Observable;
 use crate::analysis::relaxation::RelaxationModel;
 use crate::analysis::{self, AnalysisOptions};
 use crate::plot;
 use crate::sweep::spec::tolerance_of;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    Table,
-    Json,
-}
 
 #[derive(Debug, Args)]
 pub struct CompareArgs {
@@ -228,11 +222,12 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     results.save("compare", stored.id, "the comparison", |store| {
         store.save_compare(stored.id, &options_json, &report)
     })?;
-    let format = match args.plot_format {
-        super::plot::PlotFormat::Png => plot::Format::Png,
-        super::plot::PlotFormat::Svg => plot::Format::Svg,
-    };
-    let figure = plot::pareto(&report, figure_observable, &args.out, format)?;
+    let figure = plot::pareto(
+        &report,
+        figure_observable,
+        &args.out,
+        args.plot_format.into(),
+    )?;
     match args.format {
         Format::Json => outln!("{}", serde_json::to_string_pretty(&report)?),
         Format::Table => out!("{}", render(&report)),

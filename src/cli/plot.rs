@@ -14,6 +14,16 @@ pub enum PlotFormat {
     Svg,
 }
 
+/// The command line's image format, for the figures (which know no clap).
+impl From<PlotFormat> for Format {
+    fn from(f: PlotFormat) -> Format {
+        match f {
+            PlotFormat::Png => Format::Png,
+            PlotFormat::Svg => Format::Svg,
+        }
+    }
+}
+
 #[derive(Debug, Args)]
 pub struct PlotArgs {
     /// Database (default: the most recently written results/*.sqlite).
@@ -124,10 +134,7 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
             analysis::analyze(&data, &AnalysisOptions::default())
         }
     };
-    let format = match args.format {
-        PlotFormat::Png => Format::Png,
-        PlotFormat::Svg => Format::Svg,
-    };
+    let format = Format::from(args.format);
     let options = PlotOptions {
         pressure_time_rate: args.rate.clone(),
         ..PlotOptions::default()
