@@ -22,7 +22,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use sweep::engine::contact::Coefficients;
-use sweep::engine::forces::{compute_on, Loads};
+use sweep::engine::forces::{compute_on, Loads, PairStep};
 use sweep::engine::lanes::Backend;
 use sweep::engine::neighbor::{FarPairs, PairList};
 use sweep::engine::params::{study_rate, Laws};
@@ -164,9 +164,13 @@ fn bench_kernel_on(
                 fy: &mut fy,
                 torque: &mut tq,
             };
-            compute_on(
-                backend, &c, 0.04, 0.0, st.side, &kin, &mut pairs, &mut loads,
-            )
+            let step = PairStep {
+                history_dt: 0.04,
+                strain_rate: 0.0,
+                side: st.side,
+                bonds_form: true,
+            };
+            compute_on(backend, &c, &step, &kin, &mut pairs, &mut loads)
         })
     });
 }

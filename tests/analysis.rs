@@ -5,6 +5,7 @@
 
 use sweep::analysis::asymptote;
 use sweep::analysis::data::{CampaignData, JobCurves, RateData};
+use sweep::analysis::ensemble;
 use sweep::analysis::ratelaw::{fit_coefficients, fit_power, Series};
 use sweep::analysis::relaxation::{self, RelaxationModel};
 use sweep::analysis::stats::Resampler;
@@ -68,6 +69,65 @@ fn relaxation_fit_recovers_two_exponentials_with_honest_errors() {
     }
     for (k, name) in ["p0", "p1", "tau1", "p2", "tau2"].iter().enumerate() {
         assert_coverage(name, hits[k], trials);
+    }
+}
+
+#[test]
+fn the_relaxation_curve_and_its_fit_start_from_the_end_of_compression() {
+    // A fast stage (τ₁ = 0.002 ns) that the first block means (t ≥ 0.001 ns)
+    // only half see: p(0) = 1000 + 300 + 200 is the end of compression.
+    let p = |t: f64| 1000.0 + 300.0 * (-t / 0.002).exp() + 200.0 * (-t / 5.0).exp();
+    let job = |seed: u64, with_start: bool| JobCurves {
+        seed,
+        relaxation: with_start
+            .then_some((0.0, p(0.0)))
+            .into_iter()
+            .chain(log_times().into_iter().map(|t| (t, p(t))))
+            .collect(),
+        ..Default::default()
+    };
+    let (a, b, c) = (job(1, true), job(2, true), job(3, false));
+    let curve = ensemble::relaxation("v1", &[&a, &b]);
+    assert_eq!(curve.x[0], 0.0);
+    assert_eq!(curve.mean[0], 1500.0);
+    assert_eq!(curve.x.len(), log_times().len() + 1);
+    // Without it for every job there is no t = 0 point to average.
+    let mixed = ensemble::relaxation("v1", &[&a, &c]);
+    assert!(mixed.x[0] > 0.0);
+    // The fit passes through it: p₀ + p₁ + p₂ = p(0) within 0.1 %.
+    let f = relaxation::fit(&curve.x, &curve.mean, None, None, None).unwrap();
+    assert_eq!(f.model, RelaxationModel::TwoExponentials);
+    let start = f.p0 + f.p1 + f.p2;
+    assert!((start - 1500.0).abs() < 1.5, "p(0) = {start}");
+    assert!((f.tau1_ns - 0.002).abs() < 2e-5, "τ₁ = {}", f.tau1_ns);
+}
+
+#[test]
+fn a_step_at_t0_that_no_sample_resolves_is_not_fitted_as_an_exponential() {
+    // The end of compression 40 MPa above a curve that then decays slowly
+    // (τ = 3 ns): the jump happens before the first sample (0.001 ns). An
+    // exponential with τ → 0 would fit the point t = 0 alone; the solver
+    // used to chase it to ln τ → −∞ (NaN, then an SVD that never returns).
+    // The fit must return, finite, with no τ below the first sample / 20.
+    let t: Vec<f64> = std::iter::once(0.0).chain(log_times()).collect();
+    let mut rs = Resampler::new(11);
+    let y: Vec<f64> = t
+        .iter()
+        .map(|&t| {
+            if t == 0.0 {
+                1040.0
+            } else {
+                900.0 + 100.0 * (-t / 3.0).exp() + 0.5 * rs.normal()
+            }
+        })
+        .collect();
+    let s = vec![0.5; t.len()];
+    let f = relaxation::fit(&t, &y, Some(&s), None, None).unwrap();
+    assert!(f.p0.is_finite() && f.reduced_chi2.is_finite(), "{f:?}");
+    assert_ne!(f.model, RelaxationModel::Constant, "{f:?}");
+    assert!(f.tau1_ns >= 0.001 / 20.0, "τ₁ = {}", f.tau1_ns);
+    if f.model == RelaxationModel::TwoExponentials {
+        assert!(f.tau2_ns >= 0.001 / 20.0, "τ₂ = {}", f.tau2_ns);
     }
 }
 

@@ -8,7 +8,7 @@ mod common;
 
 use common::{same_samples, short_job};
 use sweep::engine::contact::Coefficients;
-use sweep::engine::forces::{compute_on, Loads};
+use sweep::engine::forces::{compute_on, Loads, PairStep};
 use sweep::engine::lanes::Backend;
 use sweep::engine::neighbor::PairList;
 use sweep::engine::params::Laws;
@@ -115,7 +115,19 @@ fn forces_do_not_depend_on_how_the_kernel_reads_the_list() {
                 fy: &mut fy,
                 torque: &mut tq,
             };
-            let stats = compute_on(b, &c, sim.dt(), 0.0, st.side, &kin, &mut pairs, &mut loads);
+            let stats = compute_on(
+                b,
+                &c,
+                &PairStep {
+                    history_dt: sim.dt(),
+                    strain_rate: 0.0,
+                    side: st.side,
+                    bonds_form: true,
+                },
+                &kin,
+                &mut pairs,
+                &mut loads,
+            );
             (fx, fy, tq, stats, pairs)
         };
         let (fx, fy, tq, s, p) = eval(st.pairs.clone());

@@ -10,37 +10,37 @@ use sweep::engine::lanes::Backend;
 use sweep::engine::{JobParams, Simulation, MODEL_VERSION};
 
 /// The model version these hashes belong to.
-const GOLDEN_VERSION: u32 = 3;
+const GOLDEN_VERSION: u32 = 4;
 
 /// (law set, BLAKE3 of the samples' CSV rows and the final state hash).
 const GOLDEN: [(&str, &str); 7] = [
     (
         "all laws",
-        "3727e04e71423edb7c2f1a24e82b519c97894ecad701996cf15f419db2320578",
+        "566706be7b39b917f688dd18ff0ecf938d4b1e02256eaed3607eeee2c5e3687c",
     ),
     (
         "no elastic",
-        "20e924d74ea7cd6b9e3fed90258cf1c2fcdb061b0cf562e42f00f00b38e4a495",
+        "60dad8a62954df6e4f96f46f20cbc45c0bcebc49942f07c56cbc449d1d6f480f",
     ),
     (
         "no viscous",
-        "3b6458ddad57606978ceaa66e07f2cab94d039aa7218ac1c3b815f6eada35ae7",
+        "0e2af73610b664751157ffb274cfa3d30f5c955b00108c63ed6c26e55e4abe67",
     ),
     (
         "no friction",
-        "aa769cfeaeb4b1c87075e26be3b7113a99f72c2e2f25f07cbebb6f36ffcbcf18",
+        "ea11296d68086ef1d16ec01ae8c8f2b2a59811f1395133c11df4976ed524edbe",
     ),
     (
         "no hamaker",
-        "a6935c4fa5496d05eb346825c7eb4c354cdff8eced3cb41a0f12469f858cf822",
+        "13532bdcf8f8fbc03cc9d9b3eb1bdd25aaa4218ee29a5fd7b44b069056aa0f32",
     ),
     (
         "no bonds",
-        "41d6b4ef1c90454bf0687cc315145713bd007f4b13c22d247a8f1435d2a03d17",
+        "ad7d3c9e6228f77198613ad9669e059e2507cadff3bf8ec05f7b77b605953a67",
     ),
     (
         "plain Hertz",
-        "d1857b9ab51806828d21ecd5c0ff84506cc88364404bd98f86090f952606977a",
+        "3f387cf42ca05e73636b8f9bc5c178d21513c6a355c9a319ae0a0409b83ea281",
     ),
 ];
 

@@ -7,7 +7,7 @@
 
 use sweep::engine::contact::hamaker::{sphere_energy, sphere_force};
 use sweep::engine::contact::Coefficients;
-use sweep::engine::forces::{compute, Kinematics, Loads, PairStats};
+use sweep::engine::forces::{compute, Kinematics, Loads, PairStats, PairStep};
 use sweep::engine::neighbor::PairList;
 use sweep::engine::params::{JobParams, ModelParams};
 use sweep::engine::units::Units;
@@ -205,9 +205,12 @@ fn eval_with(c: &Coefficients, strain_rate: f64, s: &Scene, pairs: &mut PairList
     let (mut fx, mut fy, mut tq) = ([7.0; 2], [7.0; 2], [7.0; 2]); // overwritten by compute
     let stats = compute(
         c,
-        DT,
-        strain_rate,
-        100.0,
+        &PairStep {
+            history_dt: DT,
+            strain_rate,
+            side: 100.0,
+            bonds_form: true,
+        },
         &Kinematics {
             x: &x,
             y: &y,

@@ -129,8 +129,10 @@ fn density_grid_resolves_steps_of_0_001() {
         .iter()
         .map(|&n| density_of(1000, s.side_after(n)))
         .collect();
-    // One point per 0.001 from 0.501 to 0.949, and the end at 0.95.
-    assert_eq!(grid.len(), 450);
+    // One point per 0.001 from 0.501 to 0.949, then the step before the end
+    // and the end at 0.95 (a block of one step: the state at the target).
+    assert_eq!(grid.len(), 451);
+    assert_eq!(grid[449], s.steps - 1);
     for (k, r) in rho.iter().enumerate().take(449) {
         let level = 0.5 + (k + 1) as f64 * 0.001;
         assert!(*r >= level - 1e-12 && *r < level + 1e-4, "k = {k}: {r}");

@@ -24,7 +24,9 @@ pub struct JobCurves {
     pub cost: JobCost,
     /// Compression samples: density, pressure (MPa), coordination; density increasing.
     pub compression: Vec<(f64, f64, f64)>,
-    /// Post-relaxation samples: time since the end of compression (ns), pressure (MPa).
+    /// Post-relaxation samples: time since the end of compression (ns), pressure (MPa);
+    /// the first is (0, p at the end of compression) where the trajectory
+    /// holds that state (a one-step block, MODEL_VERSION ≥ 4).
     pub relaxation: Vec<(f64, f64)>,
     /// Every sample: time since the start (ns), phase name, pressure (MPa).
     pub timeline: Vec<(f64, String, f64)>,

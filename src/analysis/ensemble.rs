@@ -81,7 +81,9 @@ pub fn densification(rate: &str, jobs: &[&JobCurves], grid: &[f64]) -> EnsembleC
 }
 
 /// Relaxation curve of `jobs` on the time grid of the first job
-/// (interpolated linearly in ln t for the others; the grids of one spec agree).
+/// (interpolated linearly in ln t for the others; the grids of one spec
+/// agree), starting at t = 0 with the pressure at the end of compression
+/// when every job has it.
 pub fn relaxation(rate: &str, jobs: &[&JobCurves]) -> EnsembleCurve {
     let mut curve = EnsembleCurve {
         rate: rate.to_string(),
@@ -90,6 +92,18 @@ pub fn relaxation(rate: &str, jobs: &[&JobCurves]) -> EnsembleCurve {
     let Some(first) = jobs.iter().find(|j| !j.relaxation.is_empty()) else {
         return curve;
     };
+    let start: Vec<f64> = jobs
+        .iter()
+        .filter_map(|j| j.relaxation.first().filter(|s| s.0 == 0.0).map(|s| s.1))
+        .collect();
+    if !start.is_empty() && start.len() == jobs.len() {
+        let (mean, std, sem, count) = summary(&start);
+        curve.x.push(0.0);
+        curve.mean.push(mean);
+        curve.std.push(std);
+        curve.sem.push(sem);
+        curve.count.push(count);
+    }
     let grid: Vec<f64> = first
         .relaxation
         .iter()

@@ -4,9 +4,12 @@
 //!
 //! Per job (from its samples):
 //! - `p_0.80` … `p_0.95`: the pressure on compression at that density (MPa),
-//!   interpolated linearly between the block means that bracket it; the last
-//!   block (whose mean density lies half a density step below the target) is
-//!   extrapolated linearly from its neighbour, by at most two density steps;
+//!   interpolated linearly between the block means that bracket it. Since
+//!   MODEL_VERSION 4 the last sample is a block of one step at the target
+//!   density, so p at the target is the state's; in older trajectories the
+//!   last block (whose mean density lies half a density step below the
+//!   target) is extrapolated linearly from its neighbour, by at most two
+//!   density steps;
 //! - `p_relaxed`: the pressure of the last sample of the relaxation (MPa);
 //! - `drop_pct`: the relaxation drop, 100 (p_c − p_relaxed)/p_c in percent,
 //!   from the pressure p_c at the end of compression (at the target density,

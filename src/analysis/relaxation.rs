@@ -73,15 +73,26 @@ impl RelaxationFit {
 
 // The nonlinear parameters are θ = ln τ: τ stays positive and the solver
 // works on the same scale across the decades between τ₁ and τ₂.
+// ln τ is clamped to ±LOG_TAU_BOUND inside the basis functions: with the
+// point t = 0 in the data (the end of compression), a τ far below the first
+// positive sample fits that point alone, and the solver may drive ln τ
+// towards −∞, where t·rate would be 0·∞ = NaN and the SVD would never
+// converge. Within the bound every value is finite (x e^{−x} ≤ 1/e); such
+// degenerate fits are then refused by `fit_once` (τ unresolved).
+const LOG_TAU_BOUND: f64 = 50.0;
+
 fn decay(t: &DVector<f64>, log_tau: f64) -> DVector<f64> {
-    let rate = (-log_tau).exp();
+    let rate = (-log_tau.clamp(-LOG_TAU_BOUND, LOG_TAU_BOUND)).exp();
     t.map(|t| (-t * rate).exp())
 }
 
 fn decay_dlog_tau(t: &DVector<f64>, log_tau: f64) -> DVector<f64> {
-    let rate = (-log_tau).exp();
+    let rate = (-log_tau.clamp(-LOG_TAU_BOUND, LOG_TAU_BOUND)).exp();
     t.map(|t| (-t * rate).exp() * t * rate)
 }
+
+/// A fitted τ below (first positive sample time) / UNRESOLVED is refused.
+const UNRESOLVED: f64 = 20.0;
 
 thread_local! {
     static IN_GUARDED_FIT: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
@@ -166,6 +177,19 @@ fn fit_once(t: &[f64], y: &[f64], w: Option<&[f64]>, start: &[f64]) -> Option<Ra
     if !finite(&coeffs) || !finite(&taus) || !chi2.is_finite() || taus.iter().any(|&x| x <= 0.0) {
         return None;
     }
+    // A τ far below the first positive sample (or beyond the bound) is not
+    // resolved by the data: that exponential only fits the point t = 0.
+    let first = t
+        .iter()
+        .copied()
+        .filter(|&v| v > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    if taus
+        .iter()
+        .any(|&x| x < first / UNRESOLVED || x.ln().abs() >= LOG_TAU_BOUND)
+    {
+        return None;
+    }
     // Sort the exponentials by τ (τ₁ the fast one), carrying amplitudes along.
     let mut order: Vec<usize> = (0..taus.len()).collect();
     order.sort_by(|&a, &b| taus[a].total_cmp(&taus[b]));
@@ -184,7 +208,12 @@ fn fit_once(t: &[f64], y: &[f64], w: Option<&[f64]>, start: &[f64]) -> Option<Ra
 
 /// Starting values of τ spread over the sampled time range (log spacing).
 fn starts(t: &[f64], exponentials: usize) -> Vec<Vec<f64>> {
-    let lo = t.iter().copied().fold(f64::INFINITY, f64::min).max(1e-6);
+    let lo = t
+        .iter()
+        .copied()
+        .filter(|&v| v > 0.0)
+        .fold(f64::INFINITY, f64::min)
+        .max(1e-6);
     let hi = t.iter().copied().fold(0.0, f64::max);
     let (a, b) = ((lo * 2.0).ln(), (hi / 2.0).max(lo * 4.0).ln());
     let grid: Vec<f64> = (0..5)
@@ -256,7 +285,7 @@ pub fn fit(
     force: Option<RelaxationModel>,
 ) -> Result<RelaxationFit, String> {
     let pts: Vec<usize> = (0..t.len())
-        .filter(|&k| t[k] > 0.0 && y[k].is_finite())
+        .filter(|&k| t[k] >= 0.0 && y[k].is_finite())
         .collect();
     let n = pts.len();
     if n < 3 {

@@ -44,50 +44,53 @@ pub struct PairStats {
     pub contacts: u32,
     /// Bonded pairs after this step.
     pub bonds: u32,
+    /// Contacts at the Coulomb limit this step (sliding; never a bonded pair).
+    pub sliding: u32,
     /// Largest overlap h/d (0 when nothing touches).
     pub max_overlap: f64,
 }
 
+/// What one force evaluation needs besides the state: the time the contact
+/// history advances, the imposed strain rate, the cell side, and whether
+/// new bonds may form.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairStep {
+    /// Time by which the history (ξ, bond state, θ_r) advances, units of T
+    /// (0 for the forces of a state, with no time passing).
+    pub history_dt: f64,
+    /// Linear rate of the imposed affine compression, −d ln L/dt in 1/T (0 at
+    /// fixed cell): it enters the normal approach rate ḣ.
+    pub strain_rate: f64,
+    /// Cell side, units of d.
+    pub side: f64,
+    /// Whether an unbonded pair that touches bonds now (the bond formation
+    /// rule, decided by the caller; ignored when bonds are off).
+    pub bonds_form: bool,
+}
+
 /// Evaluate all pair forces for the current positions and (half-step) velocities.
-///
-/// `strain_rate` is the linear rate of the imposed affine compression, −d ln L/dt
-/// in 1/T (0 at fixed cell): it enters the normal approach rate ḣ. History
-/// (ξ, bond state, θ_r) is advanced by `dt`. Runs on the fastest [`Backend`].
+/// Runs on the fastest [`Backend`].
 ///
 /// # Panics
 /// If a pair names a particle that does not exist or the pair arrays differ in length.
 pub fn compute(
     c: &Coefficients,
-    dt: f64,
-    strain_rate: f64,
-    side: f64,
+    step: &PairStep,
     kin: &Kinematics,
     pairs: &mut PairList,
     loads: &mut Loads,
 ) -> PairStats {
-    compute_on(
-        Backend::detect(),
-        c,
-        dt,
-        strain_rate,
-        side,
-        kin,
-        pairs,
-        loads,
-    )
+    compute_on(Backend::detect(), c, step, kin, pairs, loads)
 }
 
 /// [`compute`] on a chosen backend (both give the same bits; tests compare them).
 ///
 /// # Panics
 /// As [`compute`], and if `backend` is not supported by this CPU.
-#[allow(clippy::too_many_arguments)]
 pub fn compute_on(
     backend: Backend,
     c: &Coefficients,
-    dt: f64,
-    strain_rate: f64,
-    side: f64,
+    step: &PairStep,
     kin: &Kinematics,
     pairs: &mut PairList,
     loads: &mut Loads,
@@ -123,12 +126,7 @@ pub fn compute_on(
         );
     }
     let l = c.laws;
-    let step = Step {
-        c,
-        dt,
-        strain_rate,
-        side,
-    };
+    let step = Step { c, pair: *step };
     macro_rules! dispatch {
         ($($e:literal $v:literal $f:literal $h:literal $b:literal),* $(,)?) => {
             match (l.elastic, l.viscous, l.friction, l.hamaker, l.bonds) {
@@ -160,9 +158,7 @@ pub fn compute_on(
 #[derive(Clone, Copy)]
 struct Step<'a> {
     c: &'a Coefficients,
-    dt: f64,
-    strain_rate: f64,
-    side: f64,
+    pair: PairStep,
 }
 
 #[inline(always)]
@@ -344,6 +340,8 @@ fn ascending(v: &[u32]) -> bool {
 
 /// The coefficients of a step, one per lane.
 struct Consts<L: Lanes> {
+    /// Whether unbonded touching pairs bond in this evaluation.
+    bonds_form: bool,
     zero: L::F,
     one: L::F,
     half: L::F,
@@ -390,6 +388,7 @@ struct Acc<L: Lanes> {
     max_h: L::F,
     contacts: u32,
     bonds: u32,
+    sliding: u32,
 }
 
 #[inline(always)]
@@ -408,9 +407,13 @@ unsafe fn kernel<
 ) -> PairStats {
     let Step {
         c,
-        dt,
-        strain_rate,
-        side,
+        pair:
+            PairStep {
+                history_dt: dt,
+                strain_rate,
+                side,
+                bonds_form,
+            },
     } = *step;
     let n = kin.x.len();
     // Sums per particle, as records; copied out into `loads` at the end.
@@ -451,6 +454,7 @@ unsafe fn kernel<
     let hm = c.hamaker;
     let bd = c.bond;
     let k = Consts::<L> {
+        bonds_form,
         zero: s(0.0),
         one: s(1.0),
         half: s(0.5),
@@ -490,6 +494,7 @@ unsafe fn kernel<
         max_h: k.zero,
         contacts: 0,
         bonds: 0,
+        sliding: 0,
     };
     let mut out = BlockOut {
         rec: [Rec::default(); BLOCK],
@@ -597,6 +602,7 @@ unsafe fn kernel<
             ],
             contacts: acc.contacts,
             bonds: acc.bonds,
+            sliding: acc.sliding,
             max_overlap,
         }
     }
@@ -897,7 +903,11 @@ unsafe fn laws<
             let s_free = eq(bond_state::FREE);
             let s_bonded = eq(bond_state::BONDED);
             let s_broken = eq(bond_state::BROKEN);
-            let newly = (s_free & L::ge(h, k.zero)) & in_range;
+            let newly = if k.bonds_form {
+                (s_free & L::ge(h, k.zero)) & in_range
+            } else {
+                0
+            };
             ((newly | (s_bonded & in_range)), newly, s_broken)
         } else {
             (0, 0, 0)
@@ -978,6 +988,7 @@ unsafe fn laws<
             let xi_new = L::fma(xi_rate, k.dt, ld(p.xi.add(q0)));
             let elastic = L::mul(stiffness, xi_new);
             let slide = L::gt(L::abs(elastic), limit);
+            acc.sliding += (slide & contact).count_ones();
             // Cut back to |c_m a ξ| = μ f_e: ξ = μ f_e/(c_m a), in closed form.
             let cut = if E {
                 L::mul(L::mul(k.slip, h), L::fma(k.c_h, h, k.one))

@@ -317,6 +317,7 @@ pub fn observables(
         kinetic_stress: t.map(|v| v * inv_volume),
         coordination: 2.0 * stats.contacts as f64 / n as f64,
         bonds: stats.bonds as f64,
+        sliding: stats.sliding as f64,
         kinetic_energy: 0.5 * (t[0] + t[2]),
         rotational_energy: 0.5 * inertia * kinetic.rotation,
         max_overlap: stats.max_overlap,

@@ -36,7 +36,15 @@ pub use sim::{PhasePlan, RunStatus, Simulation, State, Structure};
 /// - 3: fused multiply-adds in the pair kernel (one rounding for each
 ///   `a b + c`: separations, r², the approach and slip rates, the history
 ///   update, the force components, the virial). Same laws, rounding.
-pub const MODEL_VERSION: u32 = 3;
+/// - 4: the trajectory ends its compression with a block of the last step
+///   alone (the state at the target density, from which the relaxation is
+///   measured); samples count the contacts sliding at the Coulomb limit; the
+///   bond formation rule (`bonds.formation`, default `contact` as before).
+///   Same forces and states, one more sample per job: against version 3,
+///   every sample of a job is bit-identical but the last block of the
+///   compression, which is split in two (measured on `sweep simulate
+///   --strain-per-step 1e-4 --particles 100`, 350 samples).
+pub const MODEL_VERSION: u32 = 4;
 
 /// Why a job stopped.
 #[derive(Debug, thiserror::Error)]

@@ -44,6 +44,7 @@ pub struct BlockAccumulator {
     pub kinetic_stress: [Sum; 3],
     pub coordination: Sum,
     pub bonds: Sum,
+    pub sliding: Sum,
     pub kinetic_energy: Sum,
     pub rotational_energy: Sum,
     /// Largest overlap over the block (a maximum, not a mean).
@@ -60,6 +61,8 @@ pub struct StepObservables {
     pub kinetic_stress: [f64; 3],
     pub coordination: f64,
     pub bonds: f64,
+    /// Contacts at the Coulomb limit.
+    pub sliding: f64,
     pub kinetic_energy: f64,
     pub rotational_energy: f64,
     pub max_overlap: f64,
@@ -86,6 +89,7 @@ impl BlockAccumulator {
         }
         self.coordination.add(o.coordination);
         self.bonds.add(o.bonds);
+        self.sliding.add(o.sliding);
         self.kinetic_energy.add(o.kinetic_energy);
         self.rotational_energy.add(o.rotational_energy);
         self.max_overlap = self.max_overlap.max(o.max_overlap);
@@ -119,6 +123,7 @@ impl BlockAccumulator {
             kinetic_pressure_mpa: mpa(0.5 * (ks[0] + ks[2])),
             coordination: mean(&self.coordination),
             bonds: mean(&self.bonds),
+            sliding: mean(&self.sliding),
             kinetic_energy_zj: units.energy_to_zj(mean(&self.kinetic_energy)),
             rotational_energy_zj: units.energy_to_zj(mean(&self.rotational_energy)),
             max_overlap: self.max_overlap,
@@ -156,6 +161,8 @@ pub struct Sample {
     pub coordination: f64,
     /// Mean number of bonds.
     pub bonds: f64,
+    /// Mean number of contacts sliding at the Coulomb limit (0 without friction).
+    pub sliding: f64,
     /// Translational kinetic energy of all particles, zJ.
     pub kinetic_energy_zj: f64,
     /// Rotational kinetic energy of all particles, zJ.
@@ -168,13 +175,13 @@ pub struct Sample {
 
 impl Sample {
     /// Column names of [`Sample::csv_row`].
-    pub const CSV_HEADER: &'static str = "step,phase,time_ns,phase_time_ns,density,side_nm,pressure_mpa,stress_xx_mpa,stress_yy_mpa,stress_xy_mpa,kinetic_pressure_mpa,coordination,bonds,kinetic_energy_zj,rotational_energy_zj,max_overlap,block_steps";
+    pub const CSV_HEADER: &'static str = "step,phase,time_ns,phase_time_ns,density,side_nm,pressure_mpa,stress_xx_mpa,stress_yy_mpa,stress_xy_mpa,kinetic_pressure_mpa,coordination,bonds,kinetic_energy_zj,rotational_energy_zj,max_overlap,block_steps,sliding";
 
     /// The sample as one CSV row; floats in shortest round-trip form, so the
     /// text is as deterministic as the numbers.
     pub fn csv_row(&self) -> String {
         format!(
-            "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}",
+            "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e}",
             self.step,
             self.phase,
             self.time_ns,
@@ -191,7 +198,8 @@ impl Sample {
             self.kinetic_energy_zj,
             self.rotational_energy_zj,
             self.max_overlap,
-            self.block_steps
+            self.block_steps,
+            self.sliding
         )
     }
 }

@@ -135,6 +135,8 @@ pub struct BondLaw {
     pub neck_radius_d: f64,
     /// Bond strength σ_b, GPa. Default 5.
     pub strength_gpa: f64,
+    /// When bonds form (reconstruction). Default: at every new contact.
+    pub formation: BondFormation,
 }
 
 impl Default for BondLaw {
@@ -143,6 +145,35 @@ impl Default for BondLaw {
             enabled: true,
             neck_radius_d: 0.05,
             strength_gpa: 5.0,
+            formation: BondFormation::Contact,
+        }
+    }
+}
+
+/// When a pair bonds (§2.5 reconstruction; issue 13's calibration axis).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BondFormation {
+    /// Every unbonded pair that comes into contact bonds, and a pair whose
+    /// bond broke bonds again once it has separated and touched again
+    /// (MODEL.md §2.5 as written).
+    #[default]
+    Contact,
+    /// Only the contacts of the initial structure are bonded (the grown
+    /// agglomerates); no bond forms afterwards.
+    Initial,
+    /// No bond ever forms: the bond law is on but idle (the same forces as
+    /// `bonds.enabled = false`, at the cost of the bond bookkeeping).
+    Never,
+}
+
+impl BondFormation {
+    /// Its name in a spec.
+    pub fn name(self) -> &'static str {
+        match self {
+            BondFormation::Contact => "contact",
+            BondFormation::Initial => "initial",
+            BondFormation::Never => "never",
         }
     }
 }

@@ -165,7 +165,9 @@ pub fn log_grid(phase_steps: u64, first_steps: f64, per_decade: u32) -> Vec<u64>
 }
 
 /// Sample points of the compression: the first step at which the density
-/// reaches each multiple ρ₀ + kΔρ, and the last step (the target).
+/// reaches each multiple ρ₀ + kΔρ, then the last step (the target) as a
+/// block of that step alone, so that the trajectory holds the state at the
+/// end of compression itself and not only a block mean that lags it.
 pub fn density_grid(
     schedule: &CompressionSchedule,
     particles: usize,
@@ -196,6 +198,10 @@ pub fn density_grid(
             grid.push(n);
         }
         k += 1;
+    }
+    // The one-step block at the end: the pressure the relaxation starts from.
+    if schedule.steps > 1 && grid.last() != Some(&(schedule.steps - 1)) {
+        grid.push(schedule.steps - 1);
     }
     grid.push(schedule.steps);
     grid

@@ -4,12 +4,12 @@
 use serde::{Deserialize, Serialize};
 
 use super::contact::Coefficients;
-use super::forces::{self, Kinematics, Loads, PairStats};
+use super::forces::{self, Kinematics, Loads, PairStats, PairStep};
 use super::init;
 use super::lanes::Backend;
 use super::neighbor::{nearest_image, NeighborSearch, PairList};
 use super::observe::{BlockAccumulator, Sample, StepObservables};
-use super::params::JobParams;
+use super::params::{BondFormation, JobParams};
 use super::schedule::{self, CompressionSchedule, Phase};
 use super::units::Units;
 use super::EngineError;
@@ -18,7 +18,7 @@ use super::EngineError;
 const INERTIA: f64 = 0.1;
 
 /// Magic bytes and format version at the start of a checkpoint.
-const CHECKPOINT_MAGIC: &[u8; 8] = b"SWEEPCK2";
+const CHECKPOINT_MAGIC: &[u8; 8] = b"SWEEPCK3";
 
 /// Positions and velocities of a scene given by hand (reduced units).
 #[derive(Clone, Debug, PartialEq)]
@@ -276,8 +276,10 @@ impl Simulation {
         sim.skip_empty_phases();
         sim.rebuild();
         // The forces of the initial state; the contact history starts at zero
-        // (no time has passed), so it is advanced by dt = 0.
-        let stats = sim.evaluate_forces(0.0, 0.0);
+        // (no time has passed), so it is advanced by dt = 0. The contacts of
+        // the initial structure bond here unless no bond ever forms.
+        let forming = sim.coefficients.bond_formation != BondFormation::Never;
+        let stats = sim.evaluate_forces(0.0, 0.0, forming);
         sim.state.last = sim.observe(&stats);
         Ok(sim)
     }
@@ -425,7 +427,8 @@ impl Simulation {
         if build_scale * self.list_range - 2.0 * max_disp2.sqrt() < self.coefficients.cutoff {
             self.rebuild();
         }
-        let stats = self.evaluate_forces(strain_rate, self.dt);
+        let forming = self.coefficients.bond_formation == BondFormation::Contact;
+        let stats = self.evaluate_forces(strain_rate, self.dt, forming);
         let st = &mut self.state;
         // Second half kick; the kinetic sums of `observe` are gathered on the way.
         let kinetic = super::integrate::kick_sum(
@@ -504,14 +507,22 @@ impl Simulation {
     }
 
     /// Forces and torques of the current state; the contact history advances by `history_dt`.
-    fn evaluate_forces(&mut self, strain_rate: f64, history_dt: f64) -> PairStats {
+    fn evaluate_forces(
+        &mut self,
+        strain_rate: f64,
+        history_dt: f64,
+        bonds_form: bool,
+    ) -> PairStats {
         let st = &mut self.state;
         forces::compute_on(
             self.backend,
             &self.coefficients,
-            history_dt,
-            strain_rate,
-            st.side,
+            &PairStep {
+                history_dt,
+                strain_rate,
+                side: st.side,
+                bonds_form,
+            },
             &Kinematics {
                 x: &st.x,
                 y: &st.y,
@@ -717,9 +728,12 @@ impl Simulation {
         forces::compute_on(
             self.backend,
             &self.coefficients,
-            self.dt,
-            0.0,
-            st.side,
+            &PairStep {
+                history_dt: self.dt,
+                strain_rate: 0.0,
+                side: st.side,
+                bonds_form: self.coefficients.bond_formation == BondFormation::Contact,
+            },
             &st.kinematics(),
             &mut pairs,
             &mut Loads {

@@ -148,7 +148,7 @@ impl Store {
         let mut samples_of = self
             .conn
             .prepare_cached(
-                "SELECT phase, time_ns, phase_time_ns, density, pressure_mpa, coordination
+                "SELECT phase, time_ns, phase_time_ns, density, pressure_mpa, coordination, block_steps
                  FROM samples WHERE job_id = ?1 ORDER BY step",
             )
             .map_err(|e| self.sql(e))?;
@@ -165,17 +165,28 @@ impl Store {
                     r.get::<_, f64>(3)?,
                     r.get::<_, f64>(4)?,
                     r.get::<_, f64>(5)?,
+                    r.get::<_, i64>(6)?,
                 ))
             })
             .map_err(|e| self.sql(e))?;
+        // The pressure at the end of compression: the last compression sample
+        // when it is a block of one step (MODEL_VERSION ≥ 4).
+        let mut end_of_compression = None;
         for row in rows {
-            let (phase, t, tp, rho, p, k) = row.map_err(|e| self.sql(e))?;
+            let (phase, t, tp, rho, p, k, block) = row.map_err(|e| self.sql(e))?;
             match phase.as_str() {
-                "compression" => curves.compression.push((rho, p, k)),
+                "compression" => {
+                    curves.compression.push((rho, p, k));
+                    end_of_compression = (block == 1).then_some(p);
+                }
                 "post_relax" => curves.relaxation.push((tp, p)),
                 _ => {}
             }
             curves.timeline.push((t, phase, p));
+        }
+        // The relaxation starts from it, at t = 0, not from its first block mean.
+        if let (Some(p), false) = (end_of_compression, curves.relaxation.is_empty()) {
+            curves.relaxation.insert(0, (0.0, p));
         }
         Ok(curves)
     }

@@ -29,6 +29,7 @@ pub fn migrations() -> Migrations<'static> {
         M::up(include_str!("../../migrations/0002_analysis.sql")),
         M::up(include_str!("../../migrations/0003_variants.sql")),
         M::up(include_str!("../../migrations/0004_provenance.sql")),
+        M::up(include_str!("../../migrations/0005_sliding.sql")),
     ])
 }
 
@@ -679,8 +680,8 @@ fn insert_samples(
     let mut st = tx.prepare_cached(
         "INSERT INTO samples (job_id, step, phase, time_ns, phase_time_ns, density, side_nm, pressure_mpa,
             stress_xx_mpa, stress_yy_mpa, stress_xy_mpa, kinetic_pressure_mpa, coordination, bonds,
-            kinetic_energy_zj, rotational_energy_zj, max_overlap, block_steps)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18)",
+            kinetic_energy_zj, rotational_energy_zj, max_overlap, block_steps, sliding)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19)",
     )?;
     for s in samples {
         st.execute(params![
@@ -701,7 +702,8 @@ fn insert_samples(
             s.kinetic_energy_zj,
             s.rotational_energy_zj,
             s.max_overlap,
-            s.block_steps as i64
+            s.block_steps as i64,
+            s.sliding
         ])?;
     }
     Ok(())

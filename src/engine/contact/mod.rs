@@ -19,7 +19,7 @@ pub use hertz::Hertz;
 pub use mindlin::Mindlin;
 pub use viscous::Viscous;
 
-use super::params::ModelParams;
+use super::params::{BondFormation, ModelParams};
 use super::units::Units;
 
 /// Which laws are on in a scene.
@@ -69,6 +69,8 @@ pub struct Coefficients {
     pub mindlin: Mindlin,
     pub hamaker: Hamaker,
     pub bond: Bond,
+    /// When bonds form (read by the simulation, which tells the kernel).
+    pub bond_formation: BondFormation,
     /// Centre distance beyond which no law acts (units of d).
     pub cutoff: f64,
     /// Centre distance beyond which a pair neither touches nor holds a bond:
@@ -123,6 +125,7 @@ impl Coefficients {
             mindlin,
             hamaker,
             bond,
+            bond_formation: l.bonds.formation,
             cutoff,
             contact_cutoff,
         }
