@@ -278,8 +278,12 @@ impl Simulation {
         // The forces of the initial state; the contact history starts at zero
         // (no time has passed), so it is advanced by dt = 0. The contacts of
         // the initial structure bond here unless no bond ever forms.
-        let forming = sim.coefficients.bond_formation != BondFormation::Never;
-        let stats = sim.evaluate_forces(0.0, 0.0, forming);
+        let stats = sim.evaluate_forces(PairStep {
+            history_dt: 0.0,
+            strain_rate: 0.0,
+            side: sim.state.side,
+            bonds_form: sim.coefficients.bond_formation != BondFormation::Never,
+        });
         sim.state.last = sim.observe(&stats);
         Ok(sim)
     }
@@ -427,8 +431,12 @@ impl Simulation {
         if build_scale * self.list_range - 2.0 * max_disp2.sqrt() < self.coefficients.cutoff {
             self.rebuild();
         }
-        let forming = self.coefficients.bond_formation == BondFormation::Contact;
-        let stats = self.evaluate_forces(strain_rate, self.dt, forming);
+        let stats = self.evaluate_forces(PairStep {
+            history_dt: self.dt,
+            strain_rate,
+            side: self.state.side,
+            bonds_form: self.coefficients.bond_formation == BondFormation::Contact,
+        });
         let st = &mut self.state;
         // Second half kick; the kinetic sums of `observe` are gathered on the way.
         let kinetic = super::integrate::kick_sum(
@@ -506,23 +514,14 @@ impl Simulation {
         st.rebuilds += 1;
     }
 
-    /// Forces and torques of the current state; the contact history advances by `history_dt`.
-    fn evaluate_forces(
-        &mut self,
-        strain_rate: f64,
-        history_dt: f64,
-        bonds_form: bool,
-    ) -> PairStats {
+    /// Forces and torques of the current state, with the step's inputs
+    /// (`step.history_dt`: how far the contact history advances).
+    fn evaluate_forces(&mut self, step: PairStep) -> PairStats {
         let st = &mut self.state;
         forces::compute_on(
             self.backend,
             &self.coefficients,
-            &PairStep {
-                history_dt,
-                strain_rate,
-                side: st.side,
-                bonds_form,
-            },
+            &step,
             &Kinematics {
                 x: &st.x,
                 y: &st.y,
