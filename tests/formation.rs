@@ -1,6 +1,6 @@
-//! The bond formation rule (`bonds.formation`, MODEL.md §2.5 reconstruction)
-//! and the state at the end of compression (the one-step block the
-//! relaxation is measured from).
+//! The bond formation rule (`bonds.formation`, MODEL.md §2.5 reconstruction),
+//! the state at the end of compression (the one-step block the relaxation
+//! is measured from), and the count of contacts sliding at the Coulomb limit.
 
 mod common;
 
@@ -107,4 +107,43 @@ fn compression_ends_with_a_sample_of_the_state_at_the_target() {
         last.density
     );
     assert!(before.density < last.density && before.pressure_mpa != last.pressure_mpa);
+}
+
+/// The last compression sample of `job` run to its end.
+fn end_of_compression(job: &JobParams) -> Sample {
+    let (samples, _) = run_to_end(job);
+    samples
+        .into_iter()
+        .rfind(|s| s.phase == Phase::Compression)
+        .expect("compression samples")
+}
+
+#[test]
+fn sliding_counts_the_contacts_at_the_coulomb_limit() {
+    // Bonds off, so every contact is an ordinary frictional one.
+    let with_mu = |mu: f64| {
+        let mut job = short_job(100, 2);
+        job.model.laws.bonds.enabled = false;
+        job.model.material.friction_coefficient = mu;
+        job
+    };
+    // μ = 0: the limit is zero, so every contact whose tangential
+    // displacement moved this step slides: the count is the contact count
+    // N k_av / 2 (a one-step block: exact numbers, not means).
+    let free = end_of_compression(&with_mu(0.0));
+    let contacts = free.coordination * 100.0 / 2.0;
+    assert!(contacts > 10.0, "{contacts}");
+    assert!(
+        free.sliding <= contacts && free.sliding >= 0.95 * contacts,
+        "sliding {} of {contacts}",
+        free.sliding
+    );
+    // A limit no tangential spring reaches: nothing slides, anywhere.
+    let (stuck, _) = run_to_end(&with_mu(1e6));
+    assert!(stuck.iter().all(|s| s.sliding == 0.0));
+    // Friction off: no Coulomb limit to count.
+    let mut off = with_mu(0.5);
+    off.model.laws.friction.enabled = false;
+    let (off, _) = run_to_end(&off);
+    assert!(off.iter().all(|s| s.sliding == 0.0));
 }

@@ -96,7 +96,7 @@ pub fn relaxation(rate: &str, jobs: &[&JobCurves]) -> EnsembleCurve {
         .iter()
         .filter_map(|j| j.relaxation.first().filter(|s| s.0 == 0.0).map(|s| s.1))
         .collect();
-    if !start.is_empty() && start.len() == jobs.len() {
+    if start.len() == jobs.len() {
         let (mean, std, sem, count) = summary(&start);
         curve.x.push(0.0);
         curve.mean.push(mean);

@@ -179,11 +179,7 @@ fn fit_once(t: &[f64], y: &[f64], w: Option<&[f64]>, start: &[f64]) -> Option<Ra
     }
     // A τ far below the first positive sample (or beyond the bound) is not
     // resolved by the data: that exponential only fits the point t = 0.
-    let first = t
-        .iter()
-        .copied()
-        .filter(|&v| v > 0.0)
-        .fold(f64::INFINITY, f64::min);
+    let first = first_positive(t);
     if taus
         .iter()
         .any(|&x| x < first / UNRESOLVED || x.ln().abs() >= LOG_TAU_BOUND)
@@ -206,14 +202,17 @@ fn fit_once(t: &[f64], y: &[f64], w: Option<&[f64]>, start: &[f64]) -> Option<Ra
     Some((c, ce, ts, te, chi2))
 }
 
-/// Starting values of τ spread over the sampled time range (log spacing).
-fn starts(t: &[f64], exponentials: usize) -> Vec<Vec<f64>> {
-    let lo = t
-        .iter()
+/// The earliest sample after t = 0 (∞ when there is none).
+fn first_positive(t: &[f64]) -> f64 {
+    t.iter()
         .copied()
         .filter(|&v| v > 0.0)
         .fold(f64::INFINITY, f64::min)
-        .max(1e-6);
+}
+
+/// Starting values of τ spread over the sampled time range (log spacing).
+fn starts(t: &[f64], exponentials: usize) -> Vec<Vec<f64>> {
+    let lo = first_positive(t).max(1e-6);
     let hi = t.iter().copied().fold(0.0, f64::max);
     let (a, b) = ((lo * 2.0).ln(), (hi / 2.0).max(lo * 4.0).ln());
     let grid: Vec<f64> = (0..5)

@@ -168,6 +168,17 @@ pub enum BondFormation {
 }
 
 impl BondFormation {
+    /// Whether the contacts of the initial state bond (the first force
+    /// evaluation, before any time passes).
+    pub fn bonds_initial_contacts(self) -> bool {
+        self != BondFormation::Never
+    }
+
+    /// Whether a pair that comes into contact during the run bonds.
+    pub fn bonds_new_contacts(self) -> bool {
+        self == BondFormation::Contact
+    }
+
     /// Its name in a spec.
     pub fn name(self) -> &'static str {
         match self {

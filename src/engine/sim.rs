@@ -9,7 +9,7 @@ use super::init;
 use super::lanes::Backend;
 use super::neighbor::{nearest_image, NeighborSearch, PairList};
 use super::observe::{BlockAccumulator, Sample, StepObservables};
-use super::params::{BondFormation, JobParams};
+use super::params::JobParams;
 use super::schedule::{self, CompressionSchedule, Phase};
 use super::units::Units;
 use super::EngineError;
@@ -282,7 +282,7 @@ impl Simulation {
             history_dt: 0.0,
             strain_rate: 0.0,
             side: sim.state.side,
-            bonds_form: sim.coefficients.bond_formation != BondFormation::Never,
+            bonds_form: sim.coefficients.bond_formation.bonds_initial_contacts(),
         });
         sim.state.last = sim.observe(&stats);
         Ok(sim)
@@ -435,7 +435,7 @@ impl Simulation {
             history_dt: self.dt,
             strain_rate,
             side: self.state.side,
-            bonds_form: self.coefficients.bond_formation == BondFormation::Contact,
+            bonds_form: self.coefficients.bond_formation.bonds_new_contacts(),
         });
         let st = &mut self.state;
         // Second half kick; the kinetic sums of `observe` are gathered on the way.
@@ -731,7 +731,7 @@ impl Simulation {
                 history_dt: self.dt,
                 strain_rate: 0.0,
                 side: st.side,
-                bonds_form: self.coefficients.bond_formation == BondFormation::Contact,
+                bonds_form: self.coefficients.bond_formation.bonds_new_contacts(),
             },
             &st.kinematics(),
             &mut pairs,

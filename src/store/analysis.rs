@@ -185,7 +185,7 @@ impl Store {
             curves.timeline.push((t, phase, p));
         }
         // The relaxation starts from it, at t = 0, not from its first block mean.
-        if let (Some(p), false) = (end_of_compression, curves.relaxation.is_empty()) {
+        if let Some(p) = end_of_compression.filter(|_| !curves.relaxation.is_empty()) {
             curves.relaxation.insert(0, (0.0, p));
         }
         Ok(curves)
