@@ -95,3 +95,72 @@ fn structure_is_determined_by_the_seed() {
     let same = a.iter().zip(&e).filter(|(p, q)| p == q).count();
     assert!(same < 5, "seeds 7 and 8 share {same} coordinates");
 }
+
+/// Random sequential addition (issue 13's calibration axis): the requested
+/// density, no two disks closer than a diameter, the seed alone decides.
+#[test]
+fn random_sequential_addition_places_non_overlapping_disks_at_the_density() {
+    use sweep::engine::init::random_sequential_addition;
+    let side = side_for_density(N, 0.5);
+    let (x, y) = random_sequential_addition(N, side, 7).expect("RSA reaches 0.5");
+    assert_eq!(x.len(), N);
+    assert!(x.iter().chain(&y).all(|&v| (0.0..side).contains(&v)));
+    let close = sweep::engine::init::neighbours_within(&x, &y, side, 1.0);
+    assert!(close.is_empty(), "{} pairs closer than d", close.len());
+    assert_eq!(
+        random_sequential_addition(N, side, 7).unwrap(),
+        (x.clone(), y.clone())
+    );
+    assert_ne!(random_sequential_addition(N, side, 8).unwrap().0, x);
+    // Uniform and isotropic: counts in 5×5 boxes vary less than for
+    // independent points (hard cores) but the deposit does not cluster, and
+    // the directions to neighbours within 1.2 d have an isotropic fabric
+    // (⟨n_x²⟩ = 1/2 within 0.05 over about 1500 pairs: 4 standard deviations of
+    // the mean of cos²θ, whose standard deviation is 0.35/sqrt(1500)).
+    let report = diagnose(&x, &y, side, 1.2, 5);
+    assert!(
+        report.count_variance_ratio > 0.05 && report.count_variance_ratio < 1.0,
+        "{report:?}"
+    );
+    assert!((report.fabric[0] - 0.5).abs() < 0.05, "{report:?}");
+    assert!(report.fabric[1].abs() < 0.05, "{report:?}");
+    // A deposit has many components (isolated disks), a tree one.
+    assert!(report.components > 10, "{report:?}");
+}
+
+/// Beyond RSA's jamming limit (0.547) the generator stops with an error that
+/// says how far it got, instead of running forever.
+#[test]
+fn random_sequential_addition_refuses_a_density_beyond_jamming() {
+    use sweep::engine::init::random_sequential_addition;
+    let n = 200;
+    let side = side_for_density(n, 0.6);
+    let err = random_sequential_addition(n, side, 1).expect_err("0.6 is beyond jamming");
+    let reached = density_of(err.placed, side);
+    assert!(
+        reached > 0.45 && reached < 0.56,
+        "placed {} of {n}, density {reached}: {err}",
+        err.placed
+    );
+    assert!(err.to_string().contains("placed only"), "{err}");
+}
+
+/// The generator is part of a job's identity; the study's tree keeps the ids
+/// that version 4 gave (the field entered the parameters after them).
+#[test]
+fn the_generator_is_part_of_the_job_identity() {
+    use sweep::engine::params::{InitialStructure, JobParams};
+    use sweep::sweep::jobs::job_id;
+    let tree = JobParams::study(1e-5, 1);
+    assert_eq!(tree.protocol.initial_structure, InitialStructure::Tree);
+    // The id of the study's v1 job of seed 1, as MODEL_VERSION 4 stored it
+    // before `protocol.initial_structure` existed.
+    assert_eq!(job_id(&tree), "07097f6d4409a02576cd4f900b28e65f");
+    let mut rsa = tree.clone();
+    rsa.protocol.initial_structure = InitialStructure::Rsa;
+    assert_ne!(job_id(&rsa), job_id(&tree));
+    let json = serde_json::to_string(&rsa).unwrap();
+    assert!(json.contains(r#""initial_structure":"rsa""#), "{json}");
+    let back: JobParams = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, rsa);
+}

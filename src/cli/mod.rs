@@ -206,6 +206,26 @@ impl ResultsStore {
     }
 }
 
+/// `--initial-structure`: the generator of the initial structure (the
+/// engine's `InitialStructure`, which does not depend on clap).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Generator {
+    /// The study's random tree, every contact bonded (MODEL.md §3.1).
+    #[default]
+    Tree,
+    /// Random sequential addition of non-overlapping disks (no contacts).
+    Rsa,
+}
+
+impl From<Generator> for crate::engine::params::InitialStructure {
+    fn from(g: Generator) -> Self {
+        match g {
+            Generator::Tree => Self::Tree,
+            Generator::Rsa => Self::Rsa,
+        }
+    }
+}
+
 /// clap's parser of a whole number, in the user's terms ("-5" is a value to
 /// reject with a reason, not an unknown option).
 pub fn whole_number(text: &str) -> Result<usize, String> {

@@ -43,6 +43,9 @@ pub struct SimulateArgs {
     /// Large-strain correction c_H of the Hertz law (0: plain Hertz).
     #[arg(long, allow_hyphen_values = true)]
     pub c_h: Option<f64>,
+    /// Generator of the initial structure.
+    #[arg(long, value_enum, default_value_t = super::Generator::Tree)]
+    pub initial_structure: super::Generator,
     /// Switch off the elastic (modified Hertz) repulsion.
     #[arg(long)]
     pub no_elastic: bool,
@@ -98,6 +101,7 @@ impl SimulateArgs {
         if let Some(v) = self.skin_d {
             p.skin_d = v;
         }
+        p.initial_structure = self.initial_structure.into();
         let laws = &mut job.model.laws;
         if let Some(v) = self.c_h {
             laws.elastic.c_h = v;

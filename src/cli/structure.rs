@@ -1,5 +1,6 @@
-//! `sweep structure`: write the initial structure of a job (the grown tree) as
-//! a LAMMPS data file or CSV, so that other engines start from the same positions.
+//! `sweep structure`: write the initial structure of a job (the grown tree, or
+//! random sequential addition) as a LAMMPS data file or CSV, so that other
+//! engines start from the same positions.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -8,7 +9,7 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 
 use crate::engine::contact::Coefficients;
-use crate::engine::init::grow_tree;
+use crate::engine::init;
 use crate::engine::params::JobParams;
 use crate::engine::schedule::side_for_density;
 use crate::engine::units::Units;
@@ -40,6 +41,9 @@ pub struct StructureArgs {
     /// equilibrium overlap of the neighbours (as `sweep simulate --c-h`).
     #[arg(long, allow_hyphen_values = true)]
     pub c_h: Option<f64>,
+    /// Generator of the initial structure.
+    #[arg(long, value_enum, default_value_t = super::Generator::Tree)]
+    pub initial_structure: super::Generator,
     #[arg(long, value_enum, default_value_t = StructureFormat::Lammps)]
     pub format: StructureFormat,
     /// Output file (`-`: standard output).
@@ -51,6 +55,7 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
     let mut job = JobParams::study(1e-5, args.seed);
     job.particles = args.particles;
     job.protocol.initial_density = args.density;
+    job.protocol.initial_structure = args.initial_structure.into();
     job.model.laws.hamaker.enabled &= !args.no_hamaker;
     if let Some(c_h) = args.c_h {
         job.model.laws.elastic.c_h = c_h;
@@ -58,7 +63,13 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
     job.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
     let c = Coefficients::new(&job.model);
     let side = side_for_density(job.particles, args.density);
-    let (x, y) = grow_tree(job.particles, side, 1.0 - c.equilibrium_overlap(), job.seed)?;
+    let (x, y) = init::build(
+        job.protocol.initial_structure,
+        job.particles,
+        side,
+        1.0 - c.equilibrium_overlap(),
+        job.seed,
+    )?;
     let units = Units::of(&job.model.material);
     let d = units.length_m;
     let sink: Box<dyn Write> = if args.out.as_os_str() == "-" {
@@ -74,8 +85,11 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
         StructureFormat::Lammps => {
             writeln!(
                 w,
-                "LAMMPS data file: sweep initial structure, seed {}, N = {}, density {} (SI units)",
-                args.seed, args.particles, args.density
+                "LAMMPS data file: sweep initial structure ({}), seed {}, N = {}, density {} (SI units)",
+                job.protocol.initial_structure.name(),
+                args.seed,
+                args.particles,
+                args.density
             )?;
             writeln!(w)?;
             writeln!(w, "{} atoms", x.len())?;

@@ -8,11 +8,16 @@
 //! the cell at the same rate (the principle of rapidly-exploring random
 //! trees), so the coverage is uniform and the contact directions isotropic;
 //! the seed alone determines the result (ChaCha8, a value-stable generator).
+//!
+//! The alternative (issue 13's calibration axis): random sequential addition
+//! of non-overlapping disks, the classical model of a random deposit without
+//! aggregation; see [`random_sequential_addition`].
 
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 
 use super::neighbor::{nearest_image, wrap};
+use super::params::InitialStructure;
 
 /// Why an initial structure could not be built.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -55,6 +60,32 @@ impl Grid {
     fn insert(&mut self, k: u32, x: f64, y: f64) {
         let (cx, cy) = self.cell(x, y);
         self.members[cy * self.cells + cx].push(k);
+    }
+
+    /// Whether no placed particle but `except` lies closer to (px, py) than
+    /// `sqrt(min_dist2)` ≤ the cell size (minimum image). Cells are at least
+    /// that wide, so rings 0 and 1 hold every closer particle (ring 0 is the
+    /// whole cell when there is one grid cell).
+    #[allow(clippy::too_many_arguments)]
+    fn clear_of(
+        &self,
+        x: &[f64],
+        y: &[f64],
+        px: f64,
+        py: f64,
+        side: f64,
+        min_dist2: f64,
+        except: Option<u32>,
+    ) -> bool {
+        let (cx, cy) = self.cell(px, py);
+        let ring_clear = |ring| {
+            let mut free = true;
+            self.ring(cx, cy, ring, |k| {
+                free &= Some(k) == except || dist2(x, y, k, px, py, side) >= min_dist2
+            });
+            free
+        };
+        ring_clear(0) && (self.cells <= 1 || ring_clear(1))
     }
 
     /// Visit the particles of the cells at Chebyshev distance exactly `ring` from (cx, cy).
@@ -117,17 +148,7 @@ pub fn grow_tree(
         }
         let nx = wrap(x[q] + bond_distance * dx / dist, side);
         let ny = wrap(y[q] + bond_distance * dy / dist, side);
-        let (ncx, ncy) = grid.cell(nx, ny);
-        let mut free = true;
-        grid.ring(ncx, ncy, 0, |k| {
-            free &= k as usize == q || dist2(&x, &y, k, nx, ny, side) >= min_dist2
-        });
-        if free && grid.cells > 1 {
-            grid.ring(ncx, ncy, 1, |k| {
-                free &= k as usize == q || dist2(&x, &y, k, nx, ny, side) >= min_dist2
-            });
-        }
-        if !free {
+        if !grid.clear_of(&x, &y, nx, ny, side, min_dist2, Some(q as u32)) {
             continue;
         }
         let k = x.len() as u32;
@@ -136,6 +157,64 @@ pub fn grow_tree(
         grid.insert(k, nx, ny);
     }
     Ok((x, y))
+}
+
+/// Random sequential addition (RSA) of `particles` unit disks in a periodic
+/// cell of side `side`: each attempt draws a uniform point and places a disk
+/// there if no placed disk is closer than one diameter (minimum image);
+/// otherwise the point is discarded. The result is a uniform, isotropic,
+/// non-overlapping and contact-free arrangement; near RSA's jamming limit
+/// (area fraction 0.547) the attempts per placed disk diverge, so the
+/// attempts are bounded and an unreachable density is a [`GrowthError`].
+pub fn random_sequential_addition(
+    particles: usize,
+    side: f64,
+    seed: u64,
+) -> Result<(Vec<f64>, Vec<f64>), GrowthError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut x = Vec::with_capacity(particles);
+    let mut y = Vec::with_capacity(particles);
+    let mut grid = Grid::new(side, 1.0);
+    let density = particles as f64 * std::f64::consts::FRAC_PI_4 / (side * side);
+    let max_attempts = 20_000 * particles as u64 + 100_000;
+    let mut attempts = 0u64;
+    while x.len() < particles {
+        attempts += 1;
+        if attempts > max_attempts {
+            return Err(GrowthError {
+                placed: x.len(),
+                particles,
+                density,
+                attempts,
+            });
+        }
+        let px = uniform(&mut rng) * side;
+        let py = uniform(&mut rng) * side;
+        if !grid.clear_of(&x, &y, px, py, side, 1.0, None) {
+            continue;
+        }
+        let k = x.len() as u32;
+        x.push(px);
+        y.push(py);
+        grid.insert(k, px, py);
+    }
+    Ok((x, y))
+}
+
+/// The initial structure a protocol asks for: positions of `particles` unit
+/// disks in the periodic cell of side `side`; `bond_distance` is the tree's
+/// centre distance (r_eq = d − h_eq).
+pub fn build(
+    kind: InitialStructure,
+    particles: usize,
+    side: f64,
+    bond_distance: f64,
+    seed: u64,
+) -> Result<(Vec<f64>, Vec<f64>), GrowthError> {
+    match kind {
+        InitialStructure::Tree => grow_tree(particles, side, bond_distance, seed),
+        InitialStructure::Rsa => random_sequential_addition(particles, side, seed),
+    }
 }
 
 /// Index of the placed particle nearest to (px, py), minimum image; ties to the lower index.

@@ -233,6 +233,45 @@ impl Default for Sampling {
     }
 }
 
+/// The generator of the initial structure (MODEL.md §3.1 and its
+/// reconstruction).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialStructure {
+    /// The study's structure: one connected random tree of particles at the
+    /// bond distance (`init::grow_tree`); every contact of it is bonded.
+    #[default]
+    Tree,
+    /// Random sequential addition: non-overlapping disks placed one at a
+    /// time at uniform random positions (`init::random_sequential_addition`);
+    /// no particle touches another, so the structure has no contacts and no
+    /// bonds until the attraction brings particles together. Its jamming
+    /// limit is an area fraction of 0.547.
+    Rsa,
+}
+
+impl InitialStructure {
+    /// Its name in a spec.
+    pub fn name(self) -> &'static str {
+        match self {
+            InitialStructure::Tree => "tree",
+            InitialStructure::Rsa => "rsa",
+        }
+    }
+
+    /// The densest initial structure this generator reaches in a bounded
+    /// number of attempts.
+    pub fn max_density(self) -> f64 {
+        match self {
+            // Hexagonal packing.
+            InitialStructure::Tree => 0.9069,
+            // Below RSA's jamming limit 0.547, where the attempts needed per
+            // placed disk diverge.
+            InitialStructure::Rsa => 0.53,
+        }
+    }
+}
+
 /// Limits beyond which a job is declared unstable and stopped.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -258,6 +297,9 @@ impl Default for Limits {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Protocol {
+    /// How the initial structure is made (reconstruction; issue 13's
+    /// calibration axis). Default: the study's random tree.
+    pub initial_structure: InitialStructure,
     /// Density (area fraction) of the initial structure, ρ₀.
     pub initial_density: f64,
     /// Density at which compression stops, exactly.
@@ -284,6 +326,7 @@ pub struct Protocol {
 impl Default for Protocol {
     fn default() -> Self {
         Protocol {
+            initial_structure: InitialStructure::Tree,
             initial_density: 0.5,
             target_density: 0.95,
             pre_relax_ns: 10.0,
@@ -425,10 +468,18 @@ impl ModelParams {
 impl Protocol {
     pub fn validate(&self, prefix: &str) -> Result<(), ParamError> {
         let p = |f| join(prefix, f);
+        let densest = self.initial_structure.max_density();
         check(
             &p("initial_density"),
-            self.initial_density > 0.0 && self.initial_density < 0.9069,
-            "in (0, 0.9069) (area fraction below hexagonal packing)",
+            self.initial_density > 0.0 && self.initial_density < densest,
+            &match self.initial_structure {
+                InitialStructure::Tree => {
+                    format!("in (0, {densest}) (area fraction below hexagonal packing)")
+                }
+                InitialStructure::Rsa => format!(
+                    "in (0, {densest}) for initial_structure = \"rsa\" (random sequential addition jams at 0.547)"
+                ),
+            },
             self.initial_density,
         )?;
         check(
@@ -513,6 +564,28 @@ impl JobParams {
             particles: 1000,
             strain_per_step,
             seed,
+        }
+    }
+
+    /// The canonical bytes of these parameters that a job's identity hashes
+    /// (its id, and the checkpoint's guard): the JSON of every field in
+    /// declaration order, floats in shortest round-trip form. A field added
+    /// after MODEL_VERSION 4 enters only when it is not at its default
+    /// (`protocol.initial_structure` = `tree`), so the jobs that existed before
+    /// it keep their ids and their stored results.
+    pub fn identity_bytes(&self) -> Vec<u8> {
+        let json = serde_json::to_string(self).expect("params serialise");
+        match self.protocol.initial_structure {
+            // The field is the protocol's first, and compact JSON has exactly
+            // one such key: removing it gives the bytes of version 4.
+            InitialStructure::Tree => json
+                .replacen(
+                    r#""protocol":{"initial_structure":"tree","#,
+                    r#""protocol":{"#,
+                    1,
+                )
+                .into_bytes(),
+            InitialStructure::Rsa => json.into_bytes(),
         }
     }
 

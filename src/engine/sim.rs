@@ -219,7 +219,13 @@ impl Simulation {
         let coefficients = Coefficients::new(&params.model);
         let side = schedule::side_for_density(params.particles, params.protocol.initial_density);
         let bond_distance = 1.0 - coefficients.equilibrium_overlap();
-        let (x, y) = init::grow_tree(params.particles, side, bond_distance, params.seed)?;
+        let (x, y) = init::build(
+            params.protocol.initial_structure,
+            params.particles,
+            side,
+            bond_distance,
+            params.seed,
+        )?;
         Self::start(params, Structure::at_rest(x, y, side))
     }
 
@@ -802,5 +808,5 @@ impl Simulation {
 
 /// Hash of a job's parameters (canonical JSON of the struct).
 pub fn params_hash(params: &JobParams) -> blake3::Hash {
-    blake3::hash(&serde_json::to_vec(params).expect("params serialise"))
+    blake3::hash(&params.identity_bytes())
 }

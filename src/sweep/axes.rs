@@ -740,4 +740,38 @@ mod tests {
         let e = variants(&axes(r#"{"particles": [100, 100]}"#), &base()).unwrap_err();
         assert!(e.message.contains("same parameters"), "{e:?}");
     }
+
+    #[test]
+    fn the_initial_structure_is_an_axis() {
+        use crate::engine::params::InitialStructure;
+        let v = variants(
+            &axes(r#"{"protocol.initial_structure": ["tree", "rsa"]}"#),
+            &base(),
+        )
+        .unwrap();
+        assert_eq!(v.len(), 2);
+        assert_eq!(
+            v[0].scene.protocol.initial_structure,
+            InitialStructure::Tree
+        );
+        assert_eq!(v[1].scene.protocol.initial_structure, InitialStructure::Rsa);
+        assert_eq!(v[1].label, "initial_structure=rsa");
+        let e = variants(
+            &axes(r#"{"protocol.initial_structure": ["lattice"]}"#),
+            &base(),
+        )
+        .unwrap_err();
+        assert_eq!(e.path, "axes[\"protocol.initial_structure\"][0]");
+        assert!(
+            e.message.contains("tree") && e.message.contains("rsa"),
+            "{e:?}"
+        );
+        // RSA jams at 0.547: a denser start is refused with the reason.
+        let e = variants(
+            &axes(r#"{"zip": {"protocol.initial_structure": ["rsa"], "protocol.initial_density": [0.6]}}"#),
+            &base(),
+        )
+        .unwrap_err();
+        assert!(e.message.contains("jams"), "{e:?}");
+    }
 }

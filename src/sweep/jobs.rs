@@ -55,7 +55,7 @@ pub struct Campaign {
 pub fn job_id(params: &JobParams) -> String {
     let mut h = blake3::Hasher::new();
     h.update(format!("sweep-job/model-version={MODEL_VERSION}/").as_bytes());
-    h.update(&serde_json::to_vec(params).expect("params serialise"));
+    h.update(&params.identity_bytes());
     h.finalize().to_hex()[..32].to_string()
 }
 
