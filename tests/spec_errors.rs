@@ -162,21 +162,37 @@ fn missing_file() {
 
 #[test]
 fn shipped_specs_are_valid() {
-    for (spec, jobs) in [
-        ("sweeps/paper.json", "291 jobs"),
-        ("sweeps/smoke.json", "jobs"),
-    ] {
+    // Every spec under sweeps/ plans; those whose size the README quotes plan
+    // to that many jobs.
+    let quoted = [
+        ("paper.json", "291 jobs"),
+        ("study.json", "32 jobs"),
+        ("calibration.json", "136 jobs"),
+    ];
+    let mut specs: Vec<_> = std::fs::read_dir("sweeps")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    specs.sort();
+    assert!(specs.len() >= 3, "{specs:?}");
+    for spec in &specs {
         let out = Command::cargo_bin("sweep")
             .unwrap()
-            .args(["plan", "--no-calibrate", spec])
+            .args(["plan", "--no-calibrate"])
+            .arg(spec)
             .output()
             .unwrap();
         assert!(
             out.status.success(),
-            "{spec}: {}",
+            "{}: {}",
+            spec.display(),
             String::from_utf8_lossy(&out.stderr)
         );
         let text = String::from_utf8(out.stdout).unwrap();
-        assert!(text.contains(jobs), "{text}");
+        let name = spec.file_name().unwrap().to_str().unwrap();
+        if let Some((_, jobs)) = quoted.iter().find(|(f, _)| *f == name) {
+            assert!(text.contains(jobs), "{name}: {text}");
+        }
     }
 }
