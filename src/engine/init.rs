@@ -107,25 +107,29 @@ impl Grid {
     }
 }
 
-/// Grow the initial structure of `particles` unit disks in a periodic cell of
-/// side `side`, neighbours at centre distance `bond_distance` (≤ 1).
-pub fn grow_tree(
+/// Where an attempt puts the next particle: its position, and the placed
+/// particle it may touch (the tree's parent), or `None` to discard the attempt.
+type Proposal = Option<(f64, f64, Option<u32>)>;
+
+/// The loop both generators share: each attempt draws a uniform point of the
+/// cell (x, then y), `propose` turns it into a position, and the particle is
+/// placed there when no other placed particle lies closer than
+/// `sqrt(min_dist2)`. The attempts are bounded (`attempts_per_particle` × N
+/// + 100,000); running out is a [`GrowthError`].
+fn place_sequentially(
     particles: usize,
     side: f64,
-    bond_distance: f64,
     seed: u64,
+    min_dist2: f64,
+    attempts_per_particle: u64,
+    mut propose: impl FnMut(&Grid, &[f64], &[f64], f64, f64) -> Proposal,
 ) -> Result<(Vec<f64>, Vec<f64>), GrowthError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut x = Vec::with_capacity(particles);
     let mut y = Vec::with_capacity(particles);
     let mut grid = Grid::new(side, 1.0);
-    let min_dist2 = (bond_distance * (1.0 - 1e-9)).powi(2);
     let density = particles as f64 * std::f64::consts::FRAC_PI_4 / (side * side);
-    let max_attempts = 2000 * particles as u64 + 100_000;
-
-    x.push(uniform(&mut rng) * side);
-    y.push(uniform(&mut rng) * side);
-    grid.insert(0, x[0], y[0]);
+    let max_attempts = attempts_per_particle * particles as u64 + 100_000;
     let mut attempts = 0u64;
     while x.len() < particles {
         attempts += 1;
@@ -139,16 +143,10 @@ pub fn grow_tree(
         }
         let px = uniform(&mut rng) * side;
         let py = uniform(&mut rng) * side;
-        let q = nearest(&grid, &x, &y, px, py, side);
-        let (dx, _) = nearest_image(px - x[q], side);
-        let (dy, _) = nearest_image(py - y[q], side);
-        let dist = (dx * dx + dy * dy).sqrt();
-        if dist < 1e-12 {
+        let Some((nx, ny, parent)) = propose(&grid, &x, &y, px, py) else {
             continue;
-        }
-        let nx = wrap(x[q] + bond_distance * dx / dist, side);
-        let ny = wrap(y[q] + bond_distance * dy / dist, side);
-        if !grid.clear_of(&x, &y, nx, ny, side, min_dist2, Some(q as u32)) {
+        };
+        if !grid.clear_of(&x, &y, nx, ny, side, min_dist2, parent) {
             continue;
         }
         let k = x.len() as u32;
@@ -157,6 +155,40 @@ pub fn grow_tree(
         grid.insert(k, nx, ny);
     }
     Ok((x, y))
+}
+
+/// Grow the initial structure of `particles` unit disks in a periodic cell of
+/// side `side`, neighbours at centre distance `bond_distance` (≤ 1). The first
+/// particle is the first point drawn.
+pub fn grow_tree(
+    particles: usize,
+    side: f64,
+    bond_distance: f64,
+    seed: u64,
+) -> Result<(Vec<f64>, Vec<f64>), GrowthError> {
+    let min_dist2 = (bond_distance * (1.0 - 1e-9)).powi(2);
+    place_sequentially(
+        particles,
+        side,
+        seed,
+        min_dist2,
+        2000,
+        |grid, x, y, px, py| {
+            if x.is_empty() {
+                return Some((px, py, None));
+            }
+            let q = nearest(grid, x, y, px, py, side);
+            let (dx, _) = nearest_image(px - x[q], side);
+            let (dy, _) = nearest_image(py - y[q], side);
+            let dist = (dx * dx + dy * dy).sqrt();
+            if dist < 1e-12 {
+                return None;
+            }
+            let nx = wrap(x[q] + bond_distance * dx / dist, side);
+            let ny = wrap(y[q] + bond_distance * dy / dist, side);
+            Some((nx, ny, Some(q as u32)))
+        },
+    )
 }
 
 /// Random sequential addition (RSA) of `particles` unit disks in a periodic
@@ -171,34 +203,9 @@ pub fn random_sequential_addition(
     side: f64,
     seed: u64,
 ) -> Result<(Vec<f64>, Vec<f64>), GrowthError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut x = Vec::with_capacity(particles);
-    let mut y = Vec::with_capacity(particles);
-    let mut grid = Grid::new(side, 1.0);
-    let density = particles as f64 * std::f64::consts::FRAC_PI_4 / (side * side);
-    let max_attempts = 20_000 * particles as u64 + 100_000;
-    let mut attempts = 0u64;
-    while x.len() < particles {
-        attempts += 1;
-        if attempts > max_attempts {
-            return Err(GrowthError {
-                placed: x.len(),
-                particles,
-                density,
-                attempts,
-            });
-        }
-        let px = uniform(&mut rng) * side;
-        let py = uniform(&mut rng) * side;
-        if !grid.clear_of(&x, &y, px, py, side, 1.0, None) {
-            continue;
-        }
-        let k = x.len() as u32;
-        x.push(px);
-        y.push(py);
-        grid.insert(k, px, py);
-    }
-    Ok((x, y))
+    place_sequentially(particles, side, seed, 1.0, 20_000, |_, _, _, px, py| {
+        Some((px, py, None))
+    })
 }
 
 /// The initial structure a protocol asks for: positions of `particles` unit
