@@ -163,6 +163,7 @@ fn bench_kernel_on(
                 fx: &mut fx,
                 fy: &mut fy,
                 torque: &mut tq,
+                sums: &mut Default::default(),
             };
             let step = PairStep {
                 history_dt: 0.04,

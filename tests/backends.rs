@@ -114,6 +114,7 @@ fn forces_do_not_depend_on_how_the_kernel_reads_the_list() {
                 fx: &mut fx,
                 fy: &mut fy,
                 torque: &mut tq,
+                sums: &mut Default::default(),
             };
             let stats = compute_on(
                 b,

@@ -6,6 +6,8 @@
 //! so that about half the nearest neighbours overlap and the rest sit inside the Hamaker
 //! range, with random velocities and spins of order 1e-3 d/T and zero total momentum.
 
+mod common;
+
 use sweep::engine::params::JobParams;
 use sweep::engine::{Simulation, Structure};
 
@@ -15,39 +17,10 @@ const DT: f64 = 0.04;
 /// Moment of inertia of a unit sphere, J = m d²/10 (MODEL.md §1).
 const INERTIA: f64 = 0.1;
 
-/// SplitMix64: a deterministic hash of (seed, index) to a uniform number in [−1, 1).
-fn hash_unit(seed: u64, k: u64) -> f64 {
-    let mut z = seed
-        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        .wrapping_add(k.wrapping_mul(0xBF58_476D_1CE4_E5B9))
-        .wrapping_add(0x94D0_49BB_1331_11EB);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-}
-
 /// Jittered square lattice of spacing 1 (side 10 d, density 0.785), jitter ±`jitter` per
 /// coordinate, velocities ±`speed`, spins ±`speed`, total momentum removed.
 fn lattice(seed: u64, jitter: f64, speed: f64) -> Structure {
-    let side = SIDE_N as f64;
-    let mut s = Structure::at_rest(vec![0.0; N], vec![0.0; N], side);
-    for a in 0..SIDE_N {
-        for b in 0..SIDE_N {
-            let k = a * SIDE_N + b;
-            let q = 8 * k as u64;
-            s.x[k] = a as f64 + 0.5 + jitter * hash_unit(seed, q);
-            s.y[k] = b as f64 + 0.5 + jitter * hash_unit(seed, q + 1);
-            s.vx[k] = speed * hash_unit(seed, q + 2);
-            s.vy[k] = speed * hash_unit(seed, q + 3);
-            s.omega[k] = speed * hash_unit(seed, q + 4);
-        }
-    }
-    let mx = s.vx.iter().sum::<f64>() / N as f64;
-    let my = s.vy.iter().sum::<f64>() / N as f64;
-    s.vx.iter_mut().for_each(|v| *v -= mx);
-    s.vy.iter_mut().for_each(|v| *v -= my);
-    s
+    common::lattice::jittered(SIDE_N, seed, jitter, speed)
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -103,6 +76,7 @@ fn scene_dt(laws: Laws, structure: Structure, dt: f64) -> Simulation {
     l.hamaker.enabled = laws.hamaker;
     l.bonds.enabled = laws.bonds;
     p.protocol.pre_relax_ns = 1e6;
+    p.protocol.sampling.pre_relax_interval_ns = 1e4;
     p.protocol.dt_factor = dt;
     let sim = Simulation::with_structure(&p, structure).expect("scene builds");
     assert_eq!(sim.dt(), dt);

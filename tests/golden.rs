@@ -72,7 +72,7 @@ fn hash(job: &JobParams, backend: Backend) -> String {
     };
     let mut h = blake3::Hasher::new();
     for s in &samples {
-        h.update(s.csv_row().as_bytes());
+        h.update(s.trajectory_row().as_bytes());
         h.update(b"\n");
     }
     h.update(end.as_bytes());

@@ -223,6 +223,7 @@ fn eval_with(c: &Coefficients, strain_rate: f64, s: &Scene, pairs: &mut PairList
             fx: &mut fx,
             fy: &mut fy,
             torque: &mut tq,
+            sums: &mut Default::default(),
         },
     );
     Out {
@@ -1072,6 +1073,7 @@ fn tangential_history_starts_at_zero() {
     params.model = model(true, false, true, false, false);
     params.particles = 2;
     params.protocol.pre_relax_ns = 1e6;
+    params.protocol.sampling.pre_relax_interval_ns = 1e4;
     // Validation needs a target density above the structure's and a final cell side above
     // twice the list range (2 · 1.2 d): 0.1 gives 3.96 d.
     params.protocol.initial_density = 0.01;

@@ -10,6 +10,7 @@ pub mod forces;
 pub mod init;
 mod integrate;
 pub mod lanes;
+pub mod ledger;
 pub mod neighbor;
 pub mod observe;
 pub mod params;

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::ledger::LedgerSample;
 use super::schedule::Phase;
 use super::units::Units;
 
@@ -128,6 +129,7 @@ impl BlockAccumulator {
             rotational_energy_zj: units.energy_to_zj(mean(&self.rotational_energy)),
             max_overlap: self.max_overlap,
             block_steps: self.steps,
+            ledger: LedgerSample::default(),
         };
         *self = BlockAccumulator::default();
         s
@@ -171,15 +173,26 @@ pub struct Sample {
     pub max_overlap: f64,
     /// Number of steps averaged.
     pub block_steps: u64,
+    /// The energy ledger at the block's last step (not a mean).
+    pub ledger: LedgerSample,
 }
 
 impl Sample {
-    /// Column names of [`Sample::csv_row`].
-    pub const CSV_HEADER: &'static str = "step,phase,time_ns,phase_time_ns,density,side_nm,pressure_mpa,stress_xx_mpa,stress_yy_mpa,stress_xy_mpa,kinetic_pressure_mpa,coordination,bonds,kinetic_energy_zj,rotational_energy_zj,max_overlap,block_steps,sliding";
+    /// Column names of [`Sample::csv_row`]: the trajectory's, then the ledger's.
+    pub const CSV_HEADER: &'static str = concat!(
+        "step,phase,time_ns,phase_time_ns,density,side_nm,pressure_mpa,stress_xx_mpa,stress_yy_mpa,stress_xy_mpa,kinetic_pressure_mpa,coordination,bonds,kinetic_energy_zj,rotational_energy_zj,max_overlap,block_steps,sliding",
+        ",work_zj,viscous_zj,slip_zj,breakage_zj,held_kinetic_zj,held_normal_zj,held_tangential_zj,held_bond_zj,held_hamaker_zj,imbalance_zj"
+    );
 
-    /// The sample as one CSV row; floats in shortest round-trip form, so the
-    /// text is as deterministic as the numbers.
+    /// The sample as one CSV row (trajectory, then ledger); floats in
+    /// shortest round-trip form, so the text is as deterministic as the numbers.
     pub fn csv_row(&self) -> String {
+        format!("{},{}", self.trajectory_row(), self.ledger.csv_fields())
+    }
+
+    /// The trajectory's columns only (the first eighteen of [`Sample::CSV_HEADER`]):
+    /// what tests/golden.rs pins.
+    pub fn trajectory_row(&self) -> String {
         format!(
             "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e}",
             self.step,

@@ -42,6 +42,7 @@ pub fn calibrate(params: &JobParams) -> Result<Calibration, String> {
     let steps = (2_000_000 / params.particles.max(1) as u64).clamp(200, 20_000);
     let mut low = params.clone();
     low.protocol.pre_relax_ns = 1e6;
+    low.protocol.sampling.pre_relax_interval_ns = 1e4;
     let mut sim = Simulation::new(&low).map_err(|e| e.to_string())?;
     time_steps(&mut sim, steps / 4).ok_or("calibration run failed")?;
     let low_density_ns = time_steps(&mut sim, steps).ok_or("calibration run failed")?;

@@ -30,6 +30,7 @@ pub fn migrations() -> Migrations<'static> {
         M::up(include_str!("../../migrations/0003_variants.sql")),
         M::up(include_str!("../../migrations/0004_provenance.sql")),
         M::up(include_str!("../../migrations/0005_sliding.sql")),
+        M::up(include_str!("../../migrations/0006_ledger.sql")),
     ])
 }
 
@@ -680,10 +681,14 @@ fn insert_samples(
     let mut st = tx.prepare_cached(
         "INSERT INTO samples (job_id, step, phase, time_ns, phase_time_ns, density, side_nm, pressure_mpa,
             stress_xx_mpa, stress_yy_mpa, stress_xy_mpa, kinetic_pressure_mpa, coordination, bonds,
-            kinetic_energy_zj, rotational_energy_zj, max_overlap, block_steps, sliding)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19)",
+            kinetic_energy_zj, rotational_energy_zj, max_overlap, block_steps, sliding,
+            work_zj, viscous_zj, slip_zj, breakage_zj, held_kinetic_zj, held_normal_zj,
+            held_tangential_zj, held_bond_zj, held_hamaker_zj, imbalance_zj)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19,
+            ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28, ?29)",
     )?;
     for s in samples {
+        let l = &s.ledger;
         st.execute(params![
             job_id,
             s.step as i64,
@@ -703,7 +708,17 @@ fn insert_samples(
             s.rotational_energy_zj,
             s.max_overlap,
             s.block_steps as i64,
-            s.sliding
+            s.sliding,
+            l.work_zj,
+            l.viscous_zj,
+            l.slip_zj,
+            l.breakage_zj,
+            l.held_kinetic_zj,
+            l.held_normal_zj,
+            l.held_tangential_zj,
+            l.held_bond_zj,
+            l.held_hamaker_zj,
+            l.imbalance_zj
         ])?;
     }
     Ok(())

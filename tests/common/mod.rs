@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod cli;
+pub mod lattice;
 
 use sweep::engine::{JobParams, Sample, Simulation};
 

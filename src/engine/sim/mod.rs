@@ -1,24 +1,29 @@
 //! One job of MODEL.md §3: the state, velocity-Verlet stepping with the affine
 //! compression, the phases, sampling, instability checks and checkpoints.
 
+mod checkpoint;
+mod plan;
+mod probes;
+
+pub use checkpoint::params_hash;
+pub use plan::PhasePlan;
+
 use serde::{Deserialize, Serialize};
 
 use super::contact::Coefficients;
-use super::forces::{self, Kinematics, Loads, PairStats, PairStep};
+use super::forces::{self, Kinematics, Loads, PairStats, PairStep, ParticleSums};
 use super::init;
 use super::lanes::Backend;
-use super::neighbor::{nearest_image, NeighborSearch, PairList};
+use super::ledger::{Held, Ledger};
+use super::neighbor::{NeighborSearch, PairList};
 use super::observe::{BlockAccumulator, Sample, StepObservables};
 use super::params::JobParams;
-use super::schedule::{self, CompressionSchedule, Phase};
+use super::schedule::{self, Phase};
 use super::units::Units;
 use super::EngineError;
 
 /// Moment of inertia of a sphere about a diameter, J = m d²/10, reduced units.
 const INERTIA: f64 = 0.1;
-
-/// Magic bytes and format version at the start of a checkpoint.
-const CHECKPOINT_MAGIC: &[u8; 8] = b"SWEEPCK3";
 
 /// Positions and velocities of a scene given by hand (reduced units).
 #[derive(Clone, Debug, PartialEq)]
@@ -87,90 +92,6 @@ pub struct State {
     pub last: StepObservables,
 }
 
-/// Step counts and sampling grids of the three phases.
-#[derive(Clone, Debug, PartialEq)]
-pub struct PhasePlan {
-    pub pre_relax_steps: u64,
-    pub compression: CompressionSchedule,
-    pub post_relax_steps: u64,
-    /// Sample points (phase steps) of pre-relaxation, compression, post-relaxation.
-    pub grids: [Vec<u64>; 3],
-}
-
-impl PhasePlan {
-    /// The plan of a job of validated parameters starting from a cell of side
-    /// `initial_side`; refuses a cell too small for the neighbour search.
-    pub fn new(params: &JobParams, initial_side: f64) -> Result<Self, EngineError> {
-        let n = params.particles;
-        let coefficients = Coefficients::new(&params.model);
-        let units = Units::of(&params.model.material);
-        let p = &params.protocol;
-        let dt_ns = p.dt_factor * units.time_ns();
-        let list_range = coefficients.cutoff + p.skin_d;
-        let final_side = schedule::side_for_density(n, p.target_density);
-        if final_side >= initial_side {
-            return Err(EngineError::Structure(format!(
-                "target density {} is not above the structure's density {}",
-                p.target_density,
-                schedule::density_of(n, initial_side)
-            )));
-        }
-        if final_side <= 2.0 * list_range {
-            return Err(EngineError::Structure(format!(
-                "cell side {final_side:.3} d at the target density is not above twice the neighbour range ({list_range:.3} d): use more particles or a smaller skin"
-            )));
-        }
-        let compression =
-            CompressionSchedule::new(initial_side, final_side, params.strain_per_step);
-        let pre = schedule::steps_for(p.pre_relax_ns, dt_ns);
-        let post = schedule::steps_for(p.post_relax_ns, dt_ns);
-        let s = &p.sampling;
-        let grids = [
-            schedule::linear_grid(
-                pre,
-                schedule::steps_for(s.pre_relax_interval_ns, dt_ns).max(1),
-            ),
-            schedule::density_grid(&compression, n, s.density_step),
-            schedule::log_grid(post, s.post_relax_first_ns / dt_ns, s.post_relax_per_decade),
-        ];
-        Ok(PhasePlan {
-            pre_relax_steps: pre,
-            compression,
-            post_relax_steps: post,
-            grids,
-        })
-    }
-
-    /// The plan of a job grown at the protocol's initial density.
-    pub fn of(params: &JobParams) -> Result<Self, EngineError> {
-        params.validate()?;
-        let side = schedule::side_for_density(params.particles, params.protocol.initial_density);
-        Self::new(params, side)
-    }
-
-    pub fn steps(&self, phase: Phase) -> u64 {
-        match phase {
-            Phase::PreRelax => self.pre_relax_steps,
-            Phase::Compression => self.compression.steps,
-            Phase::PostRelax => self.post_relax_steps,
-            Phase::Done => 0,
-        }
-    }
-
-    pub fn grid(&self, phase: Phase) -> &[u64] {
-        match phase {
-            Phase::PreRelax => &self.grids[0],
-            Phase::Compression => &self.grids[1],
-            Phase::PostRelax => &self.grids[2],
-            Phase::Done => &[],
-        }
-    }
-
-    pub fn total_steps(&self) -> u64 {
-        self.pre_relax_steps + self.compression.steps + self.post_relax_steps
-    }
-}
-
 /// What a call to [`Simulation::run`] did.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RunStatus {
@@ -209,6 +130,10 @@ pub struct Simulation {
     search: NeighborSearch,
     /// Which lanes run the pair kernel (same bits on every backend).
     backend: Backend,
+    /// The energy account since the start of the job.
+    ledger: Ledger,
+    /// The pair kernel's per-particle sums, kept between steps.
+    sums: ParticleSums,
 }
 
 impl Simulation {
@@ -291,6 +216,7 @@ impl Simulation {
             bonds_form: sim.coefficients.bond_formation.bonds_initial_contacts(),
         });
         sim.state.last = sim.observe(&stats);
+        sim.ledger = Ledger::starting(0, sim.held());
         Ok(sim)
     }
 
@@ -311,6 +237,8 @@ impl Simulation {
             state,
             search: NeighborSearch::default(),
             backend: Backend::detect(),
+            ledger: Ledger::default(),
+            sums: ParticleSums::default(),
         })
     }
 
@@ -350,6 +278,22 @@ impl Simulation {
     /// Observables of the last step (reduced units).
     pub fn last_observables(&self) -> &StepObservables {
         &self.state.last
+    }
+
+    /// The energy account since the start of the job (reduced units).
+    pub fn ledger(&self) -> &Ledger {
+        &self.ledger
+    }
+
+    /// What the particles hold now.
+    pub fn held(&self) -> Held {
+        let st = &self.state;
+        Held::of(
+            &self.coefficients,
+            &st.pairs,
+            (&st.x, &st.y, st.side),
+            (st.last.kinetic_energy, st.last.rotational_energy),
+        )
     }
 
     /// Current area fraction.
@@ -467,18 +411,22 @@ impl Simulation {
         );
         self.state.last = obs;
         self.state.block.add(&obs);
+        self.ledger
+            .book(ratio, stats.virial[0] + stats.virial[3], &stats.dissipation);
         self.check_stability(&stats, &obs)?;
 
-        let st = &mut self.state;
-        let grid = self.plan.grid(st.phase);
-        if grid.get(st.next_sample) == Some(&st.phase_step) {
-            let sample = st
+        let st = &self.state;
+        if self.plan.grid(st.phase).get(st.next_sample) == Some(&st.phase_step) {
+            let ledger = self.ledger.sample(&self.held(), &self.units);
+            let st = &mut self.state;
+            let mut sample = st
                 .block
                 .take(st.step, st.phase, st.phase_start_time, &self.units);
+            sample.ledger = ledger;
             samples.push(sample);
             st.next_sample += 1;
         }
-        if st.phase_step >= self.plan.steps(st.phase) {
+        if self.state.phase_step >= self.plan.steps(self.state.phase) {
             self.advance_phase();
         }
         Ok(())
@@ -540,6 +488,7 @@ impl Simulation {
                 fx: &mut st.fx,
                 fy: &mut st.fy,
                 torque: &mut st.torque,
+                sums: &mut self.sums,
             },
         )
     }
@@ -632,181 +581,4 @@ impl Simulation {
         }
         vec![best.1, best.2]
     }
-
-    /// Potential energy of the conservative laws (Hertz and Hamaker), E d³.
-    /// Bond and friction springs are not included.
-    pub fn potential_energy(&self) -> f64 {
-        let st = &self.state;
-        let c = &self.coefficients;
-        let p = &st.pairs;
-        let mut e = 0.0;
-        let near = (0..p.len()).map(|k| (p.i[k], p.j[k], p.image_x[k], p.image_y[k]));
-        let f = &p.far;
-        let far = (0..f.len()).map(|k| (f.i[k], f.j[k], f.image_x[k], f.image_y[k]));
-        for (i, j, kx, ky) in near.chain(far) {
-            let (i, j) = (i as usize, j as usize);
-            let dx = st.x[j] - st.x[i] + kx * st.side;
-            let dy = st.y[j] - st.y[i] + ky * st.side;
-            let r = (dx * dx + dy * dy).sqrt();
-            if r >= c.cutoff {
-                continue;
-            }
-            if c.laws.elastic {
-                e += c.hertz.energy(1.0 - r);
-            }
-            if c.laws.hamaker {
-                e += c.hamaker.energy(r);
-            }
-        }
-        e
-    }
-
-    /// Translational + rotational kinetic energy at full-step velocities, E d³.
-    pub fn kinetic_energy(&self) -> f64 {
-        self.state.last.kinetic_energy + self.state.last.rotational_energy
-    }
-
-    /// Total linear momentum (reduced units, m = 1).
-    pub fn momentum(&self) -> [f64; 2] {
-        [self.state.vx.iter().sum(), self.state.vy.iter().sum()]
-    }
-
-    /// The lanes that run the pair kernel ([`Backend::detect`] by default).
-    pub fn backend(&self) -> Backend {
-        self.backend
-    }
-
-    /// Run the pair kernel on `backend` from now on. Every backend gives the
-    /// same bits (tests compare them); this exists for those tests and for
-    /// benchmarks. Panics if the CPU does not support it.
-    pub fn set_backend(&mut self, backend: Backend) {
-        assert!(
-            Backend::available().contains(&backend),
-            "{backend:?} is not supported by this CPU"
-        );
-        self.backend = backend;
-    }
-
-    /// Forces on every particle recomputed from the current state with the
-    /// Verlet list (`all_pairs = false`) or with a brute-force list of all
-    /// pairs in range carrying the same history (`all_pairs = true`); the state
-    /// is not changed. For testing the neighbour search.
-    pub fn forces_with(&self, all_pairs: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let st = &self.state;
-        let n = st.x.len();
-        let mut pairs = if all_pairs {
-            let mut list = PairList::default();
-            let (mut x, mut y) = (st.x.clone(), st.y.clone());
-            // All pairs within the list range, history from the Verlet list.
-            let mut all = NeighborSearch::default();
-            // A range of half the cell catches every pair that can interact.
-            all.rebuild(
-                &mut x,
-                &mut y,
-                st.side,
-                0.5 * st.side,
-                f64::INFINITY,
-                &mut list,
-            );
-            let mut lookup = std::collections::HashMap::new();
-            for k in 0..st.pairs.len() {
-                lookup.insert((st.pairs.i[k], st.pairs.j[k]), k);
-            }
-            for k in 0..list.len() {
-                // Images refer to the wrapped copy: recompute them for the unwrapped state.
-                let (i, j) = (list.i[k] as usize, list.j[k] as usize);
-                let (_, kx) = nearest_image(st.x[j] - st.x[i], st.side);
-                let (_, ky) = nearest_image(st.y[j] - st.y[i], st.side);
-                list.image_x[k] = kx;
-                list.image_y[k] = ky;
-                if let Some(&q) = lookup.get(&(list.i[k], list.j[k])) {
-                    list.tangential[k] = st.pairs.tangential[q];
-                    list.bond[k] = st.pairs.bond[q];
-                    list.rotation[k] = st.pairs.rotation[q];
-                }
-            }
-            list
-        } else {
-            st.pairs.clone()
-        };
-        let (mut fx, mut fy, mut tq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        forces::compute_on(
-            self.backend,
-            &self.coefficients,
-            &PairStep {
-                history_dt: self.dt,
-                strain_rate: 0.0,
-                side: st.side,
-                bonds_form: self.coefficients.bond_formation.bonds_new_contacts(),
-            },
-            &st.kinematics(),
-            &mut pairs,
-            &mut Loads {
-                fx: &mut fx,
-                fy: &mut fy,
-                torque: &mut tq,
-            },
-        );
-        (fx, fy, tq)
-    }
-
-    /// The whole state as bytes: magic, the hash of the parameters, the state.
-    pub fn checkpoint(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(64 + 200 * self.state.x.len());
-        out.extend_from_slice(CHECKPOINT_MAGIC);
-        out.extend_from_slice(params_hash(&self.params).as_bytes());
-        let body = bincode::serde::encode_to_vec(&self.state, bincode::config::standard())
-            .expect("state serialises");
-        out.extend_from_slice(&body);
-        out
-    }
-
-    /// Continue a job from a checkpoint made with the same parameters.
-    pub fn restore(params: &JobParams, bytes: &[u8]) -> Result<Self, EngineError> {
-        let bad = |why: &str| EngineError::Checkpoint(why.to_string());
-        if bytes.len() < 40 || &bytes[..8] != CHECKPOINT_MAGIC {
-            return Err(bad("not a sweep checkpoint (bad magic or too short)"));
-        }
-        if bytes[8..40] != *params_hash(params).as_bytes() {
-            return Err(bad("checkpoint belongs to other parameters"));
-        }
-        let (state, used): (State, usize) =
-            bincode::serde::decode_from_slice(&bytes[40..], bincode::config::standard())
-                .map_err(|e| EngineError::Checkpoint(format!("corrupt checkpoint: {e}")))?;
-        if used != bytes.len() - 40 {
-            return Err(bad("corrupt checkpoint: trailing bytes"));
-        }
-        let n = params.particles;
-        let lengths = [
-            &state.x,
-            &state.y,
-            &state.vx,
-            &state.vy,
-            &state.angle,
-            &state.omega,
-            &state.fx,
-            &state.fy,
-            &state.torque,
-            &state.build_x,
-            &state.build_y,
-        ];
-        if lengths.iter().any(|v| v.len() != n) {
-            return Err(bad(
-                "corrupt checkpoint: arrays do not match the particle count",
-            ));
-        }
-        Self::assemble(params, state)
-    }
-
-    /// BLAKE3 hash of the serialised state: equal hashes, identical trajectories.
-    pub fn state_hash(&self) -> String {
-        let body = bincode::serde::encode_to_vec(&self.state, bincode::config::standard())
-            .expect("state serialises");
-        blake3::hash(&body).to_hex().to_string()
-    }
-}
-
-/// Hash of a job's parameters (canonical JSON of the struct).
-pub fn params_hash(params: &JobParams) -> blake3::Hash {
-    blake3::hash(&params.identity_bytes())
 }
