@@ -196,3 +196,59 @@ fn shipped_specs_are_valid() {
         }
     }
 }
+
+/// Issue 15: the numbers a new user tried, each refused with its path and
+/// the reason before anything runs (1e300 ns used to hang `plan`, or to be
+/// planned as a job without relaxation).
+#[test]
+fn absurd_numbers_are_refused_before_anything_runs() {
+    let cases: [(&str, &[&str]); 9] = [
+        (
+            r#""protocol": {"pre_relax_ns": 1e300}"#,
+            &["protocol.pre_relax_ns", "at most 1e12 steps", "got 1e300"],
+        ),
+        (
+            r#""protocol": {"post_relax_ns": 1e300}"#,
+            &["protocol.post_relax_ns", "at most 1e12 steps"],
+        ),
+        (
+            r#""model": {"material": {"young_modulus_gpa": 1e300}}"#,
+            &["model.material.young_modulus_gpa", "[1e-3, 1e4]"],
+        ),
+        (
+            r#""model": {"material": {"diameter_nm": 1e300}}"#,
+            &["model.material.diameter_nm", "[0.1, 1e6]"],
+        ),
+        (
+            r#""model": {"material": {"density_kg_m3": 1e300}}"#,
+            &["model.material.density_kg_m3", "[10, 1e5]"],
+        ),
+        (
+            r#""model": {"laws": {"hamaker": {"constant_j": 1e-10}}}"#,
+            &["model.laws.hamaker.constant_j", "[0, 1e-17]"],
+        ),
+        (
+            r#""protocol": {"sampling": {"density_step": 1e-300}}"#,
+            &["protocol.sampling.density_step", "[1e-6, 0.1]"],
+        ),
+        (
+            r#""protocol": {"pre_relax_ns": 1e4, "sampling": {"pre_relax_interval_ns": 1e-6}}"#,
+            &[
+                "protocol.sampling.pre_relax_interval_ns",
+                "at most 1e6 samples",
+            ],
+        ),
+        (
+            r#""protocol": {"post_relax_ns": 1e8}, "model": {"material": {"young_modulus_gpa": 1e4}}"#,
+            &["protocol.post_relax_ns", "at most 1e12 steps"],
+        ),
+    ];
+    for (body, expected) in cases {
+        check(&spec(&format!("{body}, {RATES}")), expected);
+    }
+    // A strain so small that the compression could not end.
+    check(
+        &spec(r#""rates": [{"name": "slow", "strain_per_step": 1e-14, "seeds": 1}]"#),
+        &["strain_per_step", "at most 1e12 steps"],
+    );
+}

@@ -61,6 +61,12 @@ pub struct SimulateArgs {
     /// Switch off the interparticle bonds.
     #[arg(long)]
     pub no_bonds: bool,
+    /// Set any parameter by its path in the job's JSON, as a spec names it
+    /// (e.g. `--set model.material.friction_coefficient=2`); the value is
+    /// JSON (a number, true/false, a "string"). Repeatable; applied after the
+    /// options above.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
     /// Write the trajectory (one row per sample) to this CSV file.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -111,9 +117,45 @@ impl SimulateArgs {
         laws.friction.enabled &= !self.no_friction;
         laws.hamaker.enabled &= !self.no_hamaker;
         laws.bonds.enabled &= !self.no_bonds;
+        let job = self
+            .set
+            .iter()
+            .try_fold(job, |job, s| set_parameter(job, s))?;
         job.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
         Ok(job)
     }
+}
+
+/// `--set PATH=VALUE`: the job with the leaf at PATH replaced by VALUE.
+fn set_parameter(job: JobParams, setting: &str) -> anyhow::Result<JobParams> {
+    let Some((path, text)) = setting.split_once('=') else {
+        bail!("--set {setting:?}: expected PATH=VALUE, e.g. model.material.friction_coefficient=2");
+    };
+    let value: serde_json::Value =
+        serde_json::from_str(text).unwrap_or_else(|_| serde_json::Value::String(text.to_string()));
+    let mut tree = serde_json::to_value(&job)?;
+    let mut node = &mut tree;
+    for (k, key) in path.split('.').enumerate() {
+        let here = path.split('.').take(k).collect::<Vec<_>>().join(".");
+        let map = node.as_object_mut().with_context(|| {
+            format!("--set {path}: {here} is a value, not a group of parameters")
+        })?;
+        if !map.contains_key(key) {
+            let known: Vec<&str> = map.keys().map(String::as_str).collect();
+            bail!(
+                "--set {path}: no parameter {key:?} in {}; expected one of: {}",
+                if here.is_empty() { "the job" } else { &here },
+                known.join(", ")
+            );
+        }
+        node = map.get_mut(key).expect("present");
+    }
+    if node.is_object() {
+        bail!("--set {path}: a group of parameters, not one value");
+    }
+    *node = value;
+    serde_json::from_value(tree)
+        .with_context(|| format!("--set {setting}: not a valid value for {path}"))
 }
 
 /// What `--checkpoint FILE` holds: the job, its state, and what the summary
@@ -226,7 +268,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let mut last_checkpoint = Instant::now();
     let mut last_line = Instant::now();
     // Chunks of about 2e6 particle-steps keep the bar lively without cost.
-    let chunk = (2_000_000 / job.particles.max(1) as u64).max(100);
+    let chunk = sim.chunk_steps(100);
     // Instantaneous pressure (MPa) on the last step of each phase: end_pressure.
     let outcome = loop {
         if sim.is_done() {
@@ -326,6 +368,12 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         "wall time: {wall:.2} s ({per:.2} ns per particle-step)"
     )?;
     writeln!(out, "final density: {:.6}", sim.density())?;
+    writeln!(
+        out,
+        "neighbour list: {} rebuilds (every {:.0} steps)",
+        sim.state().rebuilds,
+        steps as f64 / sim.state().rebuilds.max(1) as f64
+    )?;
     // The last step's value, and the mean of the last sample block beside it.
     let at_end = |phase: Phase| {
         let instant = end_pressure
@@ -351,6 +399,25 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         writeln!(out, "coordination number: {:.3}", s.coordination)?;
         writeln!(out, "bonds: {:.0}", s.bonds)?;
     }
+    let ledger = sim.ledger();
+    let held = sim.held();
+    let zj = |v: f64| sim.units().energy_to_zj(v);
+    writeln!(
+        out,
+        "energy ledger (zJ{}): work {:.4e} = held change {:.4e} + viscous {:.4e} + slip {:.4e} + breakage {:.4e} + imbalance {:.3e} ({:.2e} relative)",
+        if ledger.since_step > 0 {
+            format!(", from step {}", ledger.since_step)
+        } else {
+            String::new()
+        },
+        zj(ledger.work.value()),
+        zj(held.total() - ledger.initial.total()),
+        zj(ledger.viscous.value()),
+        zj(ledger.slip.value()),
+        zj(ledger.breakage.value()),
+        zj(ledger.imbalance(&held)),
+        ledger.relative_imbalance(&held)
+    )?;
     if let Some(path) = &args.out {
         writeln!(
             out,

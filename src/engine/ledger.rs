@@ -120,25 +120,36 @@ pub struct Ledger {
     pub viscous: Sum,
     pub slip: Sum,
     pub breakage: Sum,
+    /// Σ F·r of the last evaluation (the trapezoid of the work's quadrature).
+    pub last_virial_trace: f64,
 }
 
 impl Ledger {
-    /// A ledger that starts at `step` with the particles holding `held`.
-    pub fn starting(step: u64, held: Held) -> Self {
+    /// A ledger that starts at `step` with the particles holding `held` and
+    /// the contact virial trace Σ F·r at `virial_trace`.
+    pub fn starting(step: u64, held: Held, virial_trace: f64) -> Self {
         Ledger {
             since_step: step,
             initial: held,
+            last_virial_trace: virial_trace,
             ..Ledger::default()
         }
     }
 
-    /// Book one step: the rescale by `ratio` = L'/L with contact virial trace
-    /// `virial_trace` = Σ F·r, and what the dissipative laws took.
+    /// Book one step: the rescale by `ratio` = L'/L, the contact virial trace
+    /// Σ F·r after it, and what the dissipative laws took. The rescale acts
+    /// between two evaluations, so its work takes the mean of their virials
+    /// (the trapezoid): the virial after it alone overstates the work by
+    /// about ε ∂ln(Σ F·r)/∂ε / 2 per step, a first-order error in dt at a
+    /// fixed physical rate (measured +0.57 % of W at dt = 0.04 T without
+    /// friction, halving with dt).
     #[inline]
     pub fn book(&mut self, ratio: f64, virial_trace: f64, d: &Dissipation) {
         if ratio != 1.0 {
-            self.work.add((1.0 - ratio) * virial_trace);
+            self.work
+                .add((1.0 - ratio) * 0.5 * (self.last_virial_trace + virial_trace));
         }
+        self.last_virial_trace = virial_trace;
         if d.viscous != 0.0 {
             self.viscous.add(d.viscous);
         }

@@ -26,7 +26,12 @@ fn check(path: &str, ok: bool, expected: &str, found: f64) -> Result<(), ParamEr
         Err(ParamError {
             path: path.to_string(),
             expected: expected.to_string(),
-            found: format!("{found}"),
+            // 1e300 in full is three hundred digits: large values in e-notation.
+            found: if found.abs() >= 1e15 {
+                format!("{found:e}")
+            } else {
+                format!("{found}")
+            },
         })
     }
 }
@@ -375,8 +380,8 @@ impl Material {
         let p = |f| join(prefix, f);
         check(
             &p("young_modulus_gpa"),
-            self.young_modulus_gpa > 0.0,
-            "> 0 (GPa)",
+            (1e-3..=1e4).contains(&self.young_modulus_gpa),
+            "in [1e-3, 1e4] (GPa: from soft gels to ten times diamond)",
             self.young_modulus_gpa,
         )?;
         check(
@@ -387,26 +392,26 @@ impl Material {
         )?;
         check(
             &p("density_kg_m3"),
-            self.density_kg_m3 > 0.0,
-            "> 0 (kg/m^3)",
+            (10.0..=1e5).contains(&self.density_kg_m3),
+            "in [10, 1e5] (kg/m^3: from aerogels to five times osmium)",
             self.density_kg_m3,
         )?;
         check(
             &p("diameter_nm"),
-            self.diameter_nm > 0.0,
-            "> 0 (nm)",
+            (0.1..=1e6).contains(&self.diameter_nm),
+            "in [0.1, 1e6] (nm: from an atom to a millimetre)",
             self.diameter_nm,
         )?;
         check(
             &p("shear_viscosity_pa_s"),
-            self.shear_viscosity_pa_s >= 0.0,
-            ">= 0 (Pa s)",
+            (0.0..=1e9).contains(&self.shear_viscosity_pa_s),
+            "in [0, 1e9] (Pa s: from none to a glass near its softening point)",
             self.shear_viscosity_pa_s,
         )?;
         check(
             &p("friction_coefficient"),
-            self.friction_coefficient >= 0.0,
-            ">= 0",
+            (0.0..=1e6).contains(&self.friction_coefficient),
+            "in [0, 1e6] (above a few, a stand-in for contacts that never slide)",
             self.friction_coefficient,
         )
     }
@@ -419,8 +424,8 @@ impl ModelParams {
         let l = &self.laws;
         check(
             &join(&laws, "elastic.c_h"),
-            l.elastic.c_h >= 0.0,
-            ">= 0",
+            (0.0..=1e3).contains(&l.elastic.c_h),
+            "in [0, 1e3]",
             l.elastic.c_h,
         )?;
         if l.viscous.enabled && self.material.poisson_ratio == 0.0 {
@@ -433,8 +438,8 @@ impl ModelParams {
         let h = &l.hamaker;
         check(
             &join(&laws, "hamaker.constant_j"),
-            h.constant_j >= 0.0,
-            ">= 0 (J)",
+            (0.0..=1e-17).contains(&h.constant_j),
+            "in [0, 1e-17] (J: about 2,500 kT at room temperature; real solids stay below 5e-19)",
             h.constant_j,
         )?;
         check(
@@ -458,8 +463,8 @@ impl ModelParams {
         )?;
         check(
             &join(&laws, "bonds.strength_gpa"),
-            b.strength_gpa > 0.0,
-            "> 0 (GPa)",
+            b.strength_gpa > 0.0 && b.strength_gpa <= 1e4,
+            "in (0, 1e4] (GPa)",
             b.strength_gpa,
         )
     }
@@ -524,8 +529,8 @@ impl Protocol {
         )?;
         check(
             &p("sampling.density_step"),
-            s.density_step > 0.0 && s.density_step <= 0.1,
-            "in (0, 0.1]",
+            (1e-6..=0.1).contains(&s.density_step),
+            "in [1e-6, 0.1]",
             s.density_step,
         )?;
         check(
@@ -555,7 +560,82 @@ impl Protocol {
     }
 }
 
+/// The largest strain per step a job may ask for (exclusive): beyond it the
+/// affine shrink of one step is a percent of the cell.
+pub const MAX_STRAIN_PER_STEP: f64 = 1e-2;
+
+/// Whether `e` is a strain per step a job may have: in (0, MAX_STRAIN_PER_STEP).
+pub fn strain_in_range(e: f64) -> bool {
+    e > 0.0 && e < MAX_STRAIN_PER_STEP && e.is_finite()
+}
+
+/// The most steps one phase may plan: 1e12 (at 19 ns per particle-step, 220
+/// CPU-days for N = 1000). Beyond it a job is a typo, not a study.
+pub const MAX_PHASE_STEPS: f64 = 1e12;
+/// The most samples one phase may plan (a job's rows must fit a database).
+pub const MAX_PHASE_SAMPLES: f64 = 1e6;
+
 impl JobParams {
+    /// Refuse phases that no machine could run and sampling grids that no
+    /// database could hold, with the time step these parameters give.
+    fn validate_cost(&self) -> Result<(), ParamError> {
+        let p = &self.protocol;
+        let dt_ns = p.dt_factor * super::units::Units::of(&self.model.material).time_ns();
+        let max_ns = MAX_PHASE_STEPS * dt_ns;
+        let phase = |path: &str, ns: f64| {
+            check(
+                path,
+                ns / dt_ns <= MAX_PHASE_STEPS,
+                &format!(
+                    "at most {MAX_PHASE_STEPS:e} steps of {dt_ns:.4e} ns, i.e. <= {max_ns:.4e} ns"
+                ),
+                ns,
+            )
+        };
+        phase("protocol.pre_relax_ns", p.pre_relax_ns)?;
+        phase("protocol.post_relax_ns", p.post_relax_ns)?;
+        let s = &p.sampling;
+        let samples = |path: &str, count: f64, found: f64, what: &str| {
+            check(
+                path,
+                count <= MAX_PHASE_SAMPLES,
+                &format!(
+                    "at most {MAX_PHASE_SAMPLES:e} samples per phase ({what} gives {count:.3e})"
+                ),
+                found,
+            )
+        };
+        samples(
+            "protocol.sampling.pre_relax_interval_ns",
+            p.pre_relax_ns / s.pre_relax_interval_ns.max(dt_ns),
+            s.pre_relax_interval_ns,
+            "pre_relax_ns / this",
+        )?;
+        samples(
+            "protocol.sampling.density_step",
+            (p.target_density - p.initial_density) / s.density_step,
+            s.density_step,
+            "(target_density - initial_density) / this",
+        )?;
+        let decades = (p.post_relax_ns / s.post_relax_first_ns).max(1.0).log10();
+        samples(
+            "protocol.sampling.post_relax_per_decade",
+            decades * s.post_relax_per_decade as f64,
+            s.post_relax_per_decade as f64,
+            "log10(post_relax_ns / post_relax_first_ns) × this",
+        )?;
+        // Compression from ρ₀ to ρ₁ at strain ε per step: ln √(ρ₁/ρ₀) / ε steps.
+        let compression = 0.5 * (p.target_density / p.initial_density).ln() / self.strain_per_step;
+        check(
+            "strain_per_step",
+            compression <= MAX_PHASE_STEPS,
+            &format!(
+                "a compression of at most {MAX_PHASE_STEPS:e} steps (ln sqrt(target/initial) / this = {compression:.3e})"
+            ),
+            self.strain_per_step,
+        )
+    }
+
     /// The study's job at the given rate and seed, with every default of MODEL.md.
     pub fn study(strain_per_step: f64, seed: u64) -> Self {
         JobParams {
@@ -601,9 +681,10 @@ impl JobParams {
         )?;
         check(
             "strain_per_step",
-            self.strain_per_step > 0.0 && self.strain_per_step < 1e-2,
-            "in (0, 1e-2)",
+            strain_in_range(self.strain_per_step),
+            &format!("in (0, {MAX_STRAIN_PER_STEP:e})"),
             self.strain_per_step,
-        )
+        )?;
+        self.validate_cost()
     }
 }

@@ -3,6 +3,7 @@
 
 use std::time::Instant;
 
+use crate::engine::sim::CHUNK_PARTICLE_STEPS;
 use crate::engine::{JobParams, Phase, Simulation};
 
 /// Measured speed, ns per particle-step.
@@ -39,7 +40,7 @@ fn time_steps(sim: &mut Simulation, steps: u64) -> Option<f64> {
 
 /// Calibrate with the model and N of `params` (about 1–2 s at N = 1000).
 pub fn calibrate(params: &JobParams) -> Result<Calibration, String> {
-    let steps = (2_000_000 / params.particles.max(1) as u64).clamp(200, 20_000);
+    let steps = (CHUNK_PARTICLE_STEPS / params.particles.max(1) as u64).clamp(200, 20_000);
     let mut low = params.clone();
     low.protocol.pre_relax_ns = 1e6;
     low.protocol.sampling.pre_relax_interval_ns = 1e4;

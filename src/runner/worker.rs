@@ -55,10 +55,6 @@ impl Stopwatch {
     }
 }
 
-/// Particle-steps per call to `Simulation::run`: about 0.1 s of work, so that
-/// stop requests and checkpoint deadlines are noticed promptly.
-const CHUNK_PARTICLE_STEPS: u64 = 2_000_000;
-
 pub(crate) fn worker_loop(
     db: &Path,
     queue: Receiver<Task>,
@@ -140,7 +136,7 @@ fn run_job(
         index: task.index,
         resumed_at,
     });
-    let chunk = (CHUNK_PARTICLE_STEPS / job.params.particles.max(1) as u64).max(50);
+    let chunk = sim.chunk_steps(50);
     let total = sim.plan().total_steps();
     let mut samples = Vec::new();
     let mut last_checkpoint = Instant::now();

@@ -601,10 +601,13 @@ pub fn tolerance_of(spec: &CompareDefaults, observable: Observable) -> Tolerance
 }
 
 fn check_strain(e: f64) -> Result<(), String> {
-    if e > 0.0 && e < 1e-2 && e.is_finite() {
+    if crate::engine::params::strain_in_range(e) {
         Ok(())
     } else {
-        Err(format!("must be in (0, 1e-2), got {e}"))
+        Err(format!(
+            "must be in (0, {:e}), got {e}",
+            crate::engine::params::MAX_STRAIN_PER_STEP
+        ))
     }
 }
 

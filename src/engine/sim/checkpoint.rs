@@ -88,7 +88,12 @@ impl Simulation {
         let mut sim = Self::assemble(params, state)?;
         sim.ledger = match ledger {
             Some(ledger) => ledger,
-            None => Ledger::starting(sim.state.step, sim.held()),
+            None => {
+                // The contact stress of the last step is the virial over L².
+                let st = &sim.state;
+                let trace = (st.last.stress[0] + st.last.stress[3]) * st.side * st.side;
+                Ledger::starting(st.step, sim.held(), trace)
+            }
         };
         Ok(sim)
     }

@@ -115,6 +115,11 @@ impl State {
     }
 }
 
+/// Particle-steps per call to [`Simulation::run`] that callers aim for: about
+/// 0.1 s of work, so that stop requests, checkpoint deadlines and progress
+/// bars are served promptly (see [`Simulation::chunk_steps`]).
+pub const CHUNK_PARTICLE_STEPS: u64 = 2_000_000;
+
 /// One job of the protocol: parameters, coefficients, state and scratch.
 #[derive(Clone, Debug)]
 pub struct Simulation {
@@ -216,7 +221,7 @@ impl Simulation {
             bonds_form: sim.coefficients.bond_formation.bonds_initial_contacts(),
         });
         sim.state.last = sim.observe(&stats);
-        sim.ledger = Ledger::starting(0, sim.held());
+        sim.ledger = Ledger::starting(0, sim.held(), stats.virial[0] + stats.virial[3]);
         Ok(sim)
     }
 
@@ -294,6 +299,11 @@ impl Simulation {
             (&st.x, &st.y, st.side),
             (st.last.kinetic_energy, st.last.rotational_energy),
         )
+    }
+
+    /// Steps of [`CHUNK_PARTICLE_STEPS`] particle-steps for this job, at least `min`.
+    pub fn chunk_steps(&self, min: u64) -> u64 {
+        (CHUNK_PARTICLE_STEPS / self.state.x.len().max(1) as u64).max(min)
     }
 
     /// Current area fraction.
