@@ -14,7 +14,12 @@ fn every_failure_kind_is_a_failed_job_with_its_reason_and_clean_rows() {
     let spec = dir.path().join("edges.json");
     // The reference runs; dt = 4 T blows up (past the bonded tangential
     // spring's 2.5 T); a kinetic-energy limit below the agitation of the
-    // compression trips; an overlap limit below its overlaps trips.
+    // compression trips; an overlap limit below its overlaps trips; dt =
+    // 10 T with both limits as wide as validation lets them be is still
+    // stopped by one of the checks (without the bound on the kinetic-energy
+    // limit it stored a contact stress of 1e12 MPa before it went
+    // non-finite: the checks of non-finite values and of a contact stress
+    // above 100 E are the last line behind them).
     std::fs::write(
         &spec,
         r#"{"name": "edges", "particles": 100,
@@ -23,7 +28,10 @@ fn every_failure_kind_is_a_failed_job_with_its_reason_and_clean_rows() {
               {},
               {"protocol.dt_factor": [4.0]},
               {"protocol.limits.max_kinetic_energy": [1e-9]},
-              {"protocol.limits.max_overlap_d": [0.002]}
+              {"protocol.limits.max_overlap_d": [0.002]},
+              {"zip": {"protocol.dt_factor": [10.0],
+                       "protocol.limits.max_overlap_d": [0.999],
+                       "protocol.limits.max_kinetic_energy": [1.0]}}
             ],
             "rates": [{"name": "fast", "strain_per_step": 1e-4, "seeds": [3]}]}"#,
     )
@@ -51,13 +59,15 @@ fn every_failure_kind_is_a_failed_job_with_its_reason_and_clean_rows() {
         .unwrap()
         .map(Result::unwrap)
         .collect();
-    assert_eq!(failed.len(), 3, "{failed:?}");
+    assert_eq!(failed.len(), 4, "{failed:?}");
     for (variant, error) in &failed {
         assert!(
             error.contains("instability at step") && error.contains("particle(s) ["),
             "{variant}: {error}"
         );
-        let quantity = if variant.contains("max_kinetic_energy") {
+        let quantity = if variant.contains("dt_factor=10") {
+            ""
+        } else if variant.contains("max_kinetic_energy") {
             "kinetic energy per particle"
         } else if variant.contains("max_overlap_d") {
             "overlap h/d"
@@ -92,6 +102,13 @@ fn every_failure_kind_is_a_failed_job_with_its_reason_and_clean_rows() {
             &format!("SELECT COUNT(*) FROM samples WHERE {c} IS NULL OR ABS({c}) > 1e12"),
         );
         assert_eq!(bad, 0, "{c}: {bad} absurd values");
+    }
+    let kinds = ["kinetic energy per particle", "overlap h/d"];
+    for kind in kinds {
+        assert!(
+            failed.iter().any(|(_, e)| e.contains(kind)),
+            "no failure of kind {kind}: {failed:?}"
+        );
     }
     // The job that ran has its ledger, and it closes.
     let relative: f64 = conn

@@ -553,8 +553,8 @@ impl Protocol {
         )?;
         check(
             &p("limits.max_kinetic_energy"),
-            self.limits.max_kinetic_energy > 0.0,
-            "> 0 (units of E d^3)",
+            self.limits.max_kinetic_energy > 0.0 && self.limits.max_kinetic_energy <= 1.0,
+            "in (0, 1] (units of E d^3 per particle: 1 is the elastic energy of a particle squeezed by half)",
             self.limits.max_kinetic_energy,
         )
     }

@@ -115,6 +115,10 @@ impl State {
     }
 }
 
+/// The largest contact stress a step may reach, in units of E (see
+/// `check_stability`).
+const ABSURD_STRESS: f64 = 100.0;
+
 /// Particle-steps per call to [`Simulation::run`] that callers aim for: about
 /// 0.1 s of work, so that stop requests, checkpoint deadlines and progress
 /// bars are served promptly (see [`Simulation::chunk_steps`]).
@@ -552,6 +556,14 @@ impl Simulation {
                 .take(8)
                 .collect();
             return instability("non-finite state", f64::NAN, f64::NAN, bad);
+        }
+        // No law here means anything beyond a hundred times the modulus: a
+        // stress above it is a blow-up the other limits were set too wide
+        // to see, and it must not reach a sample.
+        let stress = obs.stress.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if stress > ABSURD_STRESS {
+            let pair = self.deepest_pair();
+            return instability("contact stress |σ|/E", stress, ABSURD_STRESS, pair);
         }
         if stats.max_overlap > limits.max_overlap_d {
             let pair = self.deepest_pair();
