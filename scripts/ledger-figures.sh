@@ -6,7 +6,8 @@
 #   2. a whole v1 job of the study (N = 1000, 10 ns before, 30 ns after);
 #   3. a long relaxation: 1000 ns (3.4e7 steps) after a v1 compression, N = 100.
 #
-#   scripts/ledger-figures.sh > ledger.md        (about 15 minutes on 2 cores)
+#   scripts/ledger-figures.sh > ledger.md
+# (measured here: about 11 minutes after the build, 6 of them the long relaxation)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet

@@ -8,8 +8,8 @@
 # seed 1, the study's laws, 0.2 ns of pre-relaxation, compression 0.5 -> 0.95
 # at v1 (2e-5 per step at dt = 0.04 T, i.e. the same physical rate at every dt),
 # 1 ns of post-relaxation. Each knob is moved alone. The tables are Markdown,
-# printed as they are measured (about 20 minutes on one core; --quick: fewer
-# points, about 5). The largest stable time step is found by bisection in
+# printed as they are measured (measured here: under 4 minutes after the
+# build, beside another single-threaded job; --quick: fewer points). The largest stable time step is found by bisection in
 # log(dt) to 2 %.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -233,14 +233,12 @@ fn the_ledger_survives_a_checkpoint_bit_for_bit() {
 /// for every bond (k_r ∝ a_e³). No force pays for it: a spring that
 /// stiffens at fixed stretch gains energy from nowhere.
 fn stiffening(sim: &Simulation, before: &HashMap<(u32, u32), (f64, f64, f64, f64)>) -> f64 {
-    let c = sim.coefficients();
     let mut e = 0.0;
     for (key, (k_t, k_r, _, _)) in springs(sim) {
         if let Some(&(k_t0, k_r0, xi0, theta0)) = before.get(&key) {
             e += 0.5 * (k_t - k_t0) * xi0 * xi0 + 0.5 * (k_r - k_r0) * theta0 * theta0;
         }
     }
-    let _ = c;
     e
 }
 

@@ -10,29 +10,8 @@ impl Simulation {
     /// Potential energy of the conservative laws (Hertz and Hamaker), E d³.
     /// Bond and friction springs are not included.
     pub fn potential_energy(&self) -> f64 {
-        let st = &self.state;
-        let c = &self.coefficients;
-        let p = &st.pairs;
-        let mut e = 0.0;
-        let near = (0..p.len()).map(|k| (p.i[k], p.j[k], p.image_x[k], p.image_y[k]));
-        let f = &p.far;
-        let far = (0..f.len()).map(|k| (f.i[k], f.j[k], f.image_x[k], f.image_y[k]));
-        for (i, j, kx, ky) in near.chain(far) {
-            let (i, j) = (i as usize, j as usize);
-            let dx = st.x[j] - st.x[i] + kx * st.side;
-            let dy = st.y[j] - st.y[i] + ky * st.side;
-            let r = (dx * dx + dy * dy).sqrt();
-            if r >= c.cutoff {
-                continue;
-            }
-            if c.laws.elastic {
-                e += c.hertz.energy(1.0 - r);
-            }
-            if c.laws.hamaker {
-                e += c.hamaker.energy(r);
-            }
-        }
-        e
+        let held = self.held();
+        held.normal + held.hamaker
     }
 
     /// Translational + rotational kinetic energy at full-step velocities, E d³.
