@@ -9,6 +9,7 @@ pub mod engine;
 pub mod plot;
 pub mod provenance;
 pub mod runner;
+pub mod slurm;
 pub mod store;
 pub mod sweep;
 

@@ -2,8 +2,7 @@
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use anyhow::{bail, Context};
@@ -21,8 +20,17 @@ pub struct PlanArgs {
     /// The sweep spec (JSON), e.g. sweeps/paper.json.
     pub spec: PathBuf,
     /// Worker threads the estimate assumes (default: available cores).
-    #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
+    #[arg(long, visible_alias = "workers", allow_hyphen_values = true, value_parser = super::whole_number)]
     pub jobs: Option<usize>,
+    /// Also give the makespan as a Slurm array (`sweep submit --slurm`).
+    #[arg(long)]
+    pub slurm: bool,
+    /// With --slurm: array tasks.
+    #[arg(long, default_value_t = 4, allow_hyphen_values = true, value_parser = super::whole_number)]
+    pub tasks: usize,
+    /// With --slurm: CPUs (worker threads) per array task.
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = super::whole_number)]
+    pub cpus_per_task: usize,
     /// Skip the calibration run (no wall-time estimate).
     #[arg(long)]
     pub no_calibrate: bool,
@@ -66,18 +74,7 @@ fn warn(campaign: &Campaign) {
 
 /// The makespan of jobs of the given durations on `workers` workers, longest
 /// first (as `sweep run` orders them): LPT, within 4/3 of the best.
-pub fn makespan(durations: &[f64], workers: usize) -> f64 {
-    let mut sorted = durations.to_vec();
-    sorted.sort_by(|a, b| b.total_cmp(a));
-    let mut load = vec![0.0f64; workers.max(1)];
-    for d in sorted {
-        let k = (0..load.len())
-            .min_by(|&a, &b| load[a].total_cmp(&load[b]))
-            .expect("one worker");
-        load[k] += d;
-    }
-    load.into_iter().fold(0.0, f64::max)
-}
+pub use crate::slurm::makespan;
 
 /// What of `campaign` remains to run against the database `db`: per
 /// variant and rate, the jobs not done and their particle-steps (less what
@@ -280,27 +277,56 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
     if let Some(db) = &args.db {
         remaining(&campaign, db, &job_seconds, workers)?;
     }
-    if !calibrations.is_empty() {
-        let longest = job_seconds.iter().cloned().fold(0.0, f64::max);
-        for (_, variants, c) in &calibrations {
-            let label = if calibrations.len() > 1 {
-                format!(" ({})", variants.join(", "))
-            } else {
-                String::new()
-            };
+    if args.slurm && (args.tasks == 0 || args.cpus_per_task == 0) {
+        bail!("--tasks and --cpus-per-task: must be at least 1");
+    }
+    // The makespan from the planned costs: calibrated seconds where there is a
+    // calibration, else particle-steps.
+    let (durations, unit): (Vec<f64>, &dyn Fn(f64) -> String) = if calibrations.is_empty() {
+        (campaign.jobs.iter().map(|j| j.cost).collect(), &|c: f64| {
+            format!("{c:.4e} particle-steps")
+        })
+    } else {
+        (job_seconds.clone(), &|s: f64| human_duration(s))
+    };
+    for (_, variants, c) in &calibrations {
+        let label = if calibrations.len() > 1 {
+            format!(" ({})", variants.join(", "))
+        } else {
+            String::new()
+        };
+        outln!(
+            "calibration on this machine{label}: {:.1} ns per particle-step at density {}, {:.1} at {}",
+            c.low_density_ns,
+            spec.protocol.initial_density,
+            c.high_density_ns,
+            spec.protocol.target_density
+        );
+    }
+    if let Some((k, longest)) = durations
+        .iter()
+        .copied()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
+    {
+        outln!(
+            "estimated wall time on {workers} worker(s) (the makespan, longest job first): {} ({} of computing)",
+            unit(makespan(&durations, workers)),
+            unit(durations.iter().sum())
+        );
+        if args.slurm {
+            let m = crate::slurm::array_makespan(&durations, args.tasks, args.cpus_per_task);
             outln!(
-                "calibration on this machine{label}: {:.1} ns per particle-step at density {}, {:.1} at {}",
-                c.low_density_ns,
-                spec.protocol.initial_density,
-                c.high_density_ns,
-                spec.protocol.target_density
+                "makespan as a Slurm array of {} task(s) x {} CPU(s), all running at once: {}",
+                args.tasks,
+                args.cpus_per_task,
+                unit(m)
             );
         }
         outln!(
-            "estimated wall time on {workers} worker(s): {} (longest job {}, {} of computing)",
-            human_duration(makespan(&job_seconds, workers)),
-            human_duration(longest),
-            human_duration(job_seconds.iter().sum())
+            "critical path: the longest single job, {}, needs {}: no pool or array finishes the campaign sooner",
+            runner::job_label(&campaign.jobs[k]),
+            unit(longest)
         );
     }
     Ok(())
@@ -331,20 +357,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
         checkpoint_every: Duration::from_secs_f64(args.checkpoint_every),
         retry_failed: args.retry_failed,
         invocation: Some(invocation),
+        adaptive: true,
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // First Ctrl-C or SIGTERM: checkpoint and stop; the second: exit at once.
-        ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                errln!("\nsecond interrupt: exiting now (work since the last checkpoints is lost)");
-                std::process::exit(130);
-            }
-            errln!("\ninterrupt: checkpointing running jobs (Ctrl-C again to exit at once)");
-        })
-        .context("cannot install the interrupt handler")?;
-    }
+    let stop = super::stop_on_signal(
+        "interrupt: checkpointing running jobs (Ctrl-C again to exit at once)",
+    )?;
     let mut reporter = Reporter::new(
         &campaign,
         std::io::stderr().is_terminal(),
@@ -586,6 +603,7 @@ pub fn status(args: &StatusArgs) -> anyhow::Result<()> {
                 }
             }
         }
+        super::slurm::status(&store, c.id, &db)?;
         let failures: Vec<_> = rows
             .into_iter()
             .filter(|j| j.status == JobStatus::Failed)

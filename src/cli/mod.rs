@@ -37,9 +37,12 @@ pub mod compare;
 pub mod plot;
 pub mod query;
 pub mod simulate;
+pub mod slurm;
 pub mod structure;
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use anyhow::{bail, Context};
 use clap::{Parser, Subcommand};
@@ -61,6 +64,13 @@ pub enum Command {
     Plan(campaign::PlanArgs),
     /// Run (or resume) every unfinished job of a sweep spec, results in SQLite.
     Run(campaign::RunArgs),
+    /// Run a campaign on a Slurm cluster: one job array, one shard database
+    /// per array task.
+    Submit(slurm::SubmitArgs),
+    /// Run one array task of a Slurm submission (the batch script calls it).
+    Worker(slurm::WorkerArgs),
+    /// Bring every Slurm task's shard into the campaign database (idempotent).
+    Merge(slurm::MergeArgs),
     /// Progress of the campaigns in a database, and their failures.
     Status(campaign::StatusArgs),
     /// Run SQL on a campaign database, read-only.
@@ -90,6 +100,9 @@ pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Simulate(args) => ok(simulate::run(&args)),
         Command::Plan(args) => ok(campaign::plan(&args)),
         Command::Run(args) => campaign::run(&args),
+        Command::Submit(args) => slurm::submit(&args),
+        Command::Worker(args) => slurm::worker(&args),
+        Command::Merge(args) => ok(slurm::merge(&args)),
         Command::Status(args) => ok(campaign::status(&args)),
         Command::Query(args) => ok(query::run(&args)),
         Command::Analyze(args) => ok(analyze::run(&args)),
@@ -97,6 +110,23 @@ pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Compare(args) => ok(compare::run(&args)),
         Command::Structure(args) => ok(structure::run(&args)),
     }
+}
+
+/// The stop flag of a command that runs jobs: the first Ctrl-C or SIGTERM
+/// raises it (running jobs checkpoint, then the command exits with 130), the
+/// second exits at once. `first` is said at the first.
+pub fn stop_on_signal(first: &'static str) -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::SeqCst) {
+            errln!("\nsecond signal: exiting now (work since the last checkpoints is lost)");
+            std::process::exit(i32::from(EXIT_INTERRUPTED));
+        }
+        errln!("\n{first}");
+    })
+    .context("cannot install the interrupt handler")?;
+    Ok(stop)
 }
 
 /// `results/<stem>.sqlite` for a spec file.

@@ -41,6 +41,10 @@ pub struct RunOptions {
     pub retry_failed: bool,
     /// Recorded in the `invocations` table once the campaign is registered.
     pub invocation: Option<crate::provenance::Invocation>,
+    /// Evaluate adaptive rates' rules (add their batches). Off for an array
+    /// task of a Slurm submission: it runs exactly its manifest's jobs, and
+    /// `sweep submit` decides the next batches from the merged results.
+    pub adaptive: bool,
 }
 
 /// What a run did.
@@ -222,8 +226,14 @@ pub fn run_campaign(
     }
     store.reset_running()?;
     let mut jobs = campaign.jobs.clone();
-    let caught_up = adaptive::catch_up(&mut store, campaign_id, campaign, &mut jobs)?;
-    let groups = adaptive::groups(campaign);
+    let (caught_up, groups) = if options.adaptive {
+        (
+            adaptive::catch_up(&mut store, campaign_id, campaign, &mut jobs)?,
+            adaptive::groups(campaign),
+        )
+    } else {
+        (Vec::new(), Vec::new())
+    };
     let rows: std::collections::HashMap<String, JobRow> = store
         .jobs(campaign_id)?
         .into_iter()

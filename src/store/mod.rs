@@ -13,6 +13,7 @@ use rusqlite_migration::{Migrations, M};
 
 pub mod analysis;
 pub mod compare;
+pub mod shards;
 
 /// A finite value, or SQL NULL (NaN and ±∞ are not stored as numbers).
 fn fin(v: f64) -> Option<f64> {
@@ -31,6 +32,7 @@ pub fn migrations() -> Migrations<'static> {
         M::up(include_str!("../../migrations/0004_provenance.sql")),
         M::up(include_str!("../../migrations/0005_sliding.sql")),
         M::up(include_str!("../../migrations/0006_ledger.sql")),
+        M::up(include_str!("../../migrations/0007_slurm.sql")),
     ])
 }
 
@@ -481,34 +483,17 @@ impl Store {
         time: JobTime,
     ) -> Result<()> {
         self.transaction(|tx| {
-        write_progress(tx, job_id, samples, step, "done", bytes)?;
-        tx.execute(
-            &format!(
-                "UPDATE jobs SET status = 'done', steps = ?2, wall_seconds = wall_seconds + ?3,
+            write_progress(tx, job_id, samples, step, "done", bytes)?;
+            tx.execute(
+                &format!(
+                    "UPDATE jobs SET status = 'done', steps = ?2, wall_seconds = wall_seconds + ?3,
                     cpu_seconds = cpu_seconds + ?4, finished_at = {}, error = NULL WHERE id = ?1",
-                now_sql()
-            ),
-            params![job_id, step as i64, time.wall_seconds, time.cpu_seconds],
-        )?;
-        tx.execute(
-            "INSERT OR REPLACE INTO job_summaries (job_id, pressure_end_compression_mpa, pressure_end_relaxation_mpa,
-                peak_pressure_mpa, final_density, final_coordination, final_bonds, wall_seconds, ns_per_particle_step,
-                cpu_seconds, cpu_ns_per_particle_step)
-             SELECT j.id,
-                (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'compression' ORDER BY step DESC LIMIT 1),
-                (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'post_relax' ORDER BY step DESC LIMIT 1),
-                (SELECT MAX(pressure_mpa) FROM samples WHERE job_id = j.id),
-                (SELECT density FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
-                (SELECT coordination FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
-                (SELECT bonds FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
-                j.wall_seconds,
-                j.wall_seconds * 1e9 / MAX(j.steps * j.particles, 1),
-                j.cpu_seconds,
-                j.cpu_seconds * 1e9 / MAX(j.steps * j.particles, 1)
-             FROM jobs j WHERE j.id = ?1",
-            [job_id],
-        )?;
-        Ok(())
+                    now_sql()
+                ),
+                params![job_id, step as i64, time.wall_seconds, time.cpu_seconds],
+            )?;
+            write_summary(tx, job_id)?;
+            Ok(())
         })
     }
 
@@ -650,6 +635,29 @@ fn insert_jobs(tx: &rusqlite::Transaction, campaign_id: i64, jobs: &[Job]) -> ru
     Ok(())
 }
 
+/// Inside a transaction: a finished job's summary, from all its samples.
+fn write_summary(tx: &rusqlite::Transaction, job_id: &str) -> rusqlite::Result<()> {
+    tx.execute(
+            "INSERT OR REPLACE INTO job_summaries (job_id, pressure_end_compression_mpa, pressure_end_relaxation_mpa,
+                peak_pressure_mpa, final_density, final_coordination, final_bonds, wall_seconds, ns_per_particle_step,
+                cpu_seconds, cpu_ns_per_particle_step)
+             SELECT j.id,
+                (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'compression' ORDER BY step DESC LIMIT 1),
+                (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'post_relax' ORDER BY step DESC LIMIT 1),
+                (SELECT MAX(pressure_mpa) FROM samples WHERE job_id = j.id),
+                (SELECT density FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
+                (SELECT coordination FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
+                (SELECT bonds FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
+                j.wall_seconds,
+                j.wall_seconds * 1e9 / MAX(j.steps * j.particles, 1),
+                j.cpu_seconds,
+                j.cpu_seconds * 1e9 / MAX(j.steps * j.particles, 1)
+             FROM jobs j WHERE j.id = ?1",
+            [job_id],
+        )?;
+    Ok(())
+}
+
 /// Inside a transaction: the samples since the last checkpoint and the new
 /// checkpoint (replacing the previous one).
 fn write_progress(
@@ -673,20 +681,53 @@ fn write_progress(
     Ok(())
 }
 
+/// The columns of a sample row, in the order `insert_samples` binds them
+/// (and `sweep merge` copies them between databases).
+pub(crate) const SAMPLE_COLUMNS: [&str; 29] = [
+    "job_id",
+    "step",
+    "phase",
+    "time_ns",
+    "phase_time_ns",
+    "density",
+    "side_nm",
+    "pressure_mpa",
+    "stress_xx_mpa",
+    "stress_yy_mpa",
+    "stress_xy_mpa",
+    "kinetic_pressure_mpa",
+    "coordination",
+    "bonds",
+    "kinetic_energy_zj",
+    "rotational_energy_zj",
+    "max_overlap",
+    "block_steps",
+    "sliding",
+    "work_zj",
+    "viscous_zj",
+    "slip_zj",
+    "breakage_zj",
+    "held_kinetic_zj",
+    "held_normal_zj",
+    "held_tangential_zj",
+    "held_bond_zj",
+    "held_hamaker_zj",
+    "imbalance_zj",
+];
+
 fn insert_samples(
     tx: &rusqlite::Transaction,
     job_id: &str,
     samples: &[Sample],
 ) -> rusqlite::Result<()> {
-    let mut st = tx.prepare_cached(
-        "INSERT INTO samples (job_id, step, phase, time_ns, phase_time_ns, density, side_nm, pressure_mpa,
-            stress_xx_mpa, stress_yy_mpa, stress_xy_mpa, kinetic_pressure_mpa, coordination, bonds,
-            kinetic_energy_zj, rotational_energy_zj, max_overlap, block_steps, sliding,
-            work_zj, viscous_zj, slip_zj, breakage_zj, held_kinetic_zj, held_normal_zj,
-            held_tangential_zj, held_bond_zj, held_hamaker_zj, imbalance_zj)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, ?18, ?19,
-            ?20, ?21, ?22, ?23, ?24, ?25, ?26, ?27, ?28, ?29)",
-    )?;
+    let placeholders: Vec<String> = (1..=SAMPLE_COLUMNS.len())
+        .map(|k| format!("?{k}"))
+        .collect();
+    let mut st = tx.prepare_cached(&format!(
+        "INSERT INTO samples ({}) VALUES ({})",
+        SAMPLE_COLUMNS.join(", "),
+        placeholders.join(", ")
+    ))?;
     for s in samples {
         let l = &s.ledger;
         st.execute(params![
