@@ -78,6 +78,9 @@ impl Cluster {
             .prefix("sweep-slurm-")
             .tempdir_in("/tmp")
             .unwrap();
+        // The daemons (munged, slurmd) run as their own users.
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).unwrap();
         let out = Command::new(script())
             .arg("start")
             .env("SLURM_LOCAL_DIR", dir.path())

@@ -196,7 +196,9 @@ fn quote(word: &str) -> String {
 ///
 /// The worker runs as a job step (`srun`), so `scancel --signal=TERM` (which
 /// signals a job's steps) reaches it; the signal Slurm sends before the time
-/// limit goes to the batch shell (`B:`), which passes it on. On TERM the
+/// limit goes to the batch shell (`B:`), which passes it on to the step the
+/// same way (`scancel --signal=TERM` of its own job: srun itself, sent TERM,
+/// kills its step instead of passing the signal on). On TERM the
 /// worker checkpoints its running jobs and exits with 130. Near the time
 /// limit the task then requeues itself (`--requeue`); stopped by a user, it
 /// stays stopped, and `sweep submit` run again resubmits its jobs.
@@ -244,7 +246,7 @@ echo "sweep task ${{SLURM_ARRAY_TASK_ID}} (job ${{SLURM_JOB_ID}}, restart ${{SLU
 srun --ntasks=1 --cpus-per-task={cpus} {sweep} worker {manifest} --task "$SLURM_ARRAY_TASK_ID" --jobs {cpus} &
 pid=$!
 signalled=
-trap 'signalled=1; kill -TERM "$pid" 2>/dev/null' TERM
+trap 'signalled=1; scancel --signal=TERM "$SLURM_JOB_ID" 2>/dev/null || kill -TERM "$pid" 2>/dev/null' TERM
 wait "$pid"; rc=$?
 if [ -n "$signalled" ]; then wait "$pid"; rc=$?; fi
 if [ "$rc" -eq 130 ] && [ -n "$signalled" ]; then
