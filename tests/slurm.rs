@@ -311,6 +311,22 @@ fn array_of_four_tasks_merged_while_running(cluster: &Cluster, dir: &Path) {
         &db,
         &["--tasks", "4", "--checkpoint-every", "0.2"],
     );
+    // Submitting again while the array is queued or running: nothing.
+    let again = cluster.sweep_ok(&["submit", SMOKE, "--slurm", "--db", db.to_str().unwrap()]);
+    assert!(again.contains("nothing to submit"), "{again}");
+    let held = |word: &str| -> usize {
+        again
+            .split(word)
+            .next()
+            .and_then(|head| head.rsplit(' ').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no count before {word:?} in {again}"))
+    };
+    assert_eq!(
+        held(" done") + held(" running in Slurm"),
+        8,
+        "every job is done or held by a live task: {again}"
+    );
     let (mut merges, mut merges_with_samples_while_live) = (0, 0);
     while cluster.live(&array) {
         let before = count(&db, "SELECT COUNT(*) FROM samples");
