@@ -709,6 +709,20 @@ fn dry_run_writes_the_manifest_and_the_script_and_submits_nothing() {
         .fold(0.0, f64::max);
     let mean = loads.iter().sum::<f64>() / 3.0;
     assert!(loads.iter().all(|&l| l <= mean + largest), "{loads:?}");
+    // Without Slurm on the PATH a real submission fails, saying so, and
+    // leaves no submission behind (record or folder).
+    let out = sweep()
+        .args(["submit", SMOKE, "--slurm", "--db"])
+        .arg(&db)
+        .env("PATH", "/nonexistent")
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot run sbatch"), "{err}");
+    assert!(!dir.path().join("smoke.slurm/001").exists());
+    assert_eq!(count(&db, "SELECT COUNT(*) FROM slurm_submissions"), 0);
+    assert_eq!(count(&db, "SELECT COUNT(*) FROM slurm_task_jobs"), 0);
     // Without --slurm, or with a bad time limit: a clear refusal.
     let err = common::cli::fails(&["submit", SMOKE, "--dry-run"]);
     assert!(err.contains("give --slurm"), "{err}");

@@ -511,7 +511,9 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
     let array_job_id = match slurm::sbatch(&script_path) {
         Ok(id) => id,
         Err(e) => {
+            // Nothing was submitted: no record, no folder.
             store.delete_submission(submission)?;
+            let _ = std::fs::remove_dir_all(&dir);
             bail!("{e}");
         }
     };
