@@ -168,6 +168,7 @@ fn shipped_specs_are_valid() {
         ("paper.json", "291 jobs"),
         ("study.json", "32 jobs"),
         ("calibration.json", "136 jobs"),
+        ("paper-100x.json", "29100 jobs"),
     ];
     let mut specs: Vec<_> = std::fs::read_dir("sweeps")
         .unwrap()
