@@ -327,6 +327,12 @@ fn array_of_four_tasks_merged_while_running(cluster: &Cluster, dir: &Path) {
         8,
         "every job is done or held by a live task: {again}"
     );
+    let early = cluster.sweep_ok(&["status", "--db", db.to_str().unwrap()]);
+    assert!(
+        early.contains("all tasks: 0 of 8 jobs done")
+            && !early.contains(" 0 task(s) queued or running"),
+        "status of a queued array: {early}"
+    );
     let (mut merges, mut merges_with_samples_while_live) = (0, 0);
     while cluster.live(&array) {
         let before = count(&db, "SELECT COUNT(*) FROM samples");
@@ -398,6 +404,12 @@ fn array_of_four_tasks_merged_while_running(cluster: &Cluster, dir: &Path) {
     );
     assert_eq!(status.matches("COMPLETED").count(), 4, "{status}");
     assert!(status.contains("100.0%"), "{status}");
+    assert!(
+        status.contains(
+            "all tasks: 8 of 8 jobs done, 0 failed, work done 100.0%; 0 task(s) queued or running"
+        ),
+        "{status}"
+    );
 
     // Submitting again: nothing left.
     let out = cluster.sweep_ok(&["submit", SMOKE, "--slurm", "--db", db.to_str().unwrap()]);

@@ -792,6 +792,60 @@ pub fn worker(args: &WorkerArgs) -> anyhow::Result<std::process::ExitCode> {
     Ok(std::process::ExitCode::SUCCESS)
 }
 
+/// A submission's tasks summed for `status`.
+#[derive(Default)]
+struct ArrayTotals {
+    jobs: usize,
+    done: usize,
+    failed: usize,
+    cost: f64,
+    cost_done: f64,
+    /// Tasks Slurm has queued or running, and of them those not started.
+    live: usize,
+    not_started: usize,
+    running: usize,
+    /// The slowest running task's time left (None: not measured yet).
+    eta: Option<f64>,
+}
+
+impl ArrayTotals {
+    fn add(&mut self, p: &Progress) {
+        self.jobs += p.jobs;
+        self.done += p.done;
+        self.failed += p.failed;
+        self.cost += p.cost;
+        self.cost_done += p.cost_done;
+    }
+
+    fn describe(&self) -> String {
+        let mut text = format!(
+            "all tasks: {} of {} jobs done, {} failed, work done {:.1}%; {} task(s) queued or running",
+            self.done,
+            self.jobs,
+            self.failed,
+            100.0 * self.cost_done / self.cost.max(1.0),
+            self.live
+        );
+        if self.live > 0 && self.running == 0 {
+            text.push_str("; none running yet");
+        } else if self.live > 0 {
+            match self.eta {
+                Some(s) if self.not_started == 0 => text.push_str(&format!(
+                    "; ETA {} (the slowest task at its speed)",
+                    human_duration(s)
+                )),
+                Some(s) => text.push_str(&format!(
+                    "; the running tasks need {}, then {} task(s) not started yet",
+                    human_duration(s),
+                    self.not_started
+                )),
+                None => text.push_str("; ETA not measured yet"),
+            }
+        }
+        text
+    }
+}
+
 /// The Slurm part of `sweep status` for one campaign: per submission, each
 /// task's state in Slurm and what its progress file says.
 pub fn status(store: &Store, campaign_id: i64, db: &Path) -> anyhow::Result<()> {
@@ -824,12 +878,27 @@ pub fn status(store: &Store, campaign_id: i64, db: &Path) -> anyhow::Result<()> 
             "ETA"
         );
         let mut failures = Vec::new();
+        let mut total = ArrayTotals {
+            eta: Some(0.0),
+            ..Default::default()
+        };
         for (task, jobs) in per.iter().enumerate() {
             let state = states.get(&task).cloned().unwrap_or_else(|| "ended".into());
             let p = Progress::read(&sub.dir.join(format!("task-{task}.progress.json")));
+            let live = slurm::is_live(&state);
+            total.live += usize::from(live);
             match &p {
                 Some(p) => {
-                    let eta = if p.state == "running" && slurm::is_live(&state) {
+                    total.add(p);
+                    let running = p.state == "running" && live;
+                    if running {
+                        total.running += 1;
+                        total.eta = match (total.eta, p.eta_seconds()) {
+                            (Some(a), Some(b)) => Some(a.max(b)),
+                            _ => None,
+                        };
+                    }
+                    let eta = if running {
                         p.eta_seconds().map_or("?".into(), human_duration)
                     } else {
                         "-".into()
@@ -851,19 +920,25 @@ pub fn status(store: &Store, campaign_id: i64, db: &Path) -> anyhow::Result<()> 
                     failures.extend(p.failures.iter().map(|f| (task, f.clone())));
                     unmerged = true;
                 }
-                None => outln!(
-                    "  {:<5} {:<11} {:>5} {:>5} {:>7} {:>8} {:>10} {:>10}  (not started)",
-                    task,
-                    state,
-                    jobs.len(),
-                    "-",
-                    "-",
-                    "-",
-                    "-",
-                    "-"
-                ),
+                None => {
+                    total.jobs += jobs.len();
+                    total.cost += jobs.iter().map(|j| j.planned_cost).sum::<f64>();
+                    total.not_started += usize::from(live);
+                    outln!(
+                        "  {:<5} {:<11} {:>5} {:>5} {:>7} {:>8} {:>10} {:>10}  (not started)",
+                        task,
+                        state,
+                        jobs.len(),
+                        "-",
+                        "-",
+                        "-",
+                        "-",
+                        "-"
+                    )
+                }
             }
         }
+        outln!("  {}", total.describe());
         for (task, (job, error)) in failures {
             outln!("  failed in task {task}: {job}: {error}");
         }
