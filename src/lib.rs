@@ -10,6 +10,7 @@ pub mod plot;
 pub mod provenance;
 pub mod runner;
 pub mod slurm;
+pub mod snapshot;
 pub mod store;
 pub mod sweep;
 

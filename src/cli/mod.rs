@@ -38,6 +38,7 @@ pub mod plot;
 pub mod query;
 pub mod simulate;
 pub mod slurm;
+pub mod snapshot;
 pub mod structure;
 
 use std::path::{Path, PathBuf};
@@ -84,6 +85,9 @@ pub enum Command {
     Compare(compare::CompareArgs),
     /// Write a job's initial structure (LAMMPS data file or CSV).
     Structure(structure::StructureArgs),
+    /// Export a job's state at its last checkpoint (its final state once
+    /// done): LAMMPS dump, extended XYZ or CSV.
+    Snapshot(snapshot::SnapshotArgs),
 }
 
 /// Exit status of a `sweep run` that finished with some jobs failed (the
@@ -109,6 +113,7 @@ pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Plot(args) => ok(plot::run(&args)),
         Command::Compare(args) => ok(compare::run(&args)),
         Command::Structure(args) => ok(structure::run(&args)),
+        Command::Snapshot(args) => ok(snapshot::run(&args)),
     }
 }
 
@@ -127,6 +132,19 @@ pub fn stop_on_signal(first: &'static str) -> anyhow::Result<Arc<AtomicBool>> {
     })
     .context("cannot install the interrupt handler")?;
     Ok(stop)
+}
+
+/// A buffered writer to the file `out`, or to standard output for `-`.
+pub fn output(out: &Path) -> anyhow::Result<std::io::BufWriter<Box<dyn std::io::Write>>> {
+    let sink: Box<dyn std::io::Write> = if out.as_os_str() == "-" {
+        Box::new(std::io::stdout().lock())
+    } else {
+        Box::new(
+            std::fs::File::create(out)
+                .with_context(|| format!("{}: cannot create", out.display()))?,
+        )
+    };
+    Ok(std::io::BufWriter::new(sink))
 }
 
 /// `results/<stem>.sqlite` for a spec file.

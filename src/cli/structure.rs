@@ -5,7 +5,6 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::Context;
 use clap::{Args, ValueEnum};
 
 use crate::engine::contact::Coefficients;
@@ -72,15 +71,7 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
     )?;
     let units = Units::of(&job.model.material);
     let d = units.length_m;
-    let sink: Box<dyn Write> = if args.out.as_os_str() == "-" {
-        Box::new(std::io::stdout().lock())
-    } else {
-        Box::new(
-            std::fs::File::create(&args.out)
-                .with_context(|| format!("{}: cannot create", args.out.display()))?,
-        )
-    };
-    let mut w = std::io::BufWriter::new(sink);
+    let mut w = super::output(&args.out)?;
     match args.format {
         StructureFormat::Lammps => {
             writeln!(

@@ -13,6 +13,7 @@ use rusqlite_migration::{Migrations, M};
 
 pub mod analysis;
 pub mod compare;
+pub mod lookup;
 pub mod shards;
 
 /// A finite value, or SQL NULL (NaN and ±∞ are not stored as numbers).
