@@ -9,19 +9,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repeats=${1:-3}
-cargo build --release -q
-S=$PWD/target/release/sweep
-work=$(mktemp -d /tmp/sweep-slurm-smoke.XXXXXX)
-chmod 755 "$work"   # the daemons run as their own users
-export SLURM_LOCAL_DIR=$work/cluster
-scripts/slurm/local-cluster.sh start >/dev/null 2>&1
-export SLURM_CONF=$SLURM_LOCAL_DIR/etc/slurm.conf
-trap 'scripts/slurm/local-cluster.sh stop >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
+source scripts/slurm/session.sh smoke
 
 now() { date +%s.%N; }
-samples_hash() {
-  "$S" query --db "$1" --format csv "SELECT * FROM samples ORDER BY job_id, step" | sha256sum | cut -c1-16
-}
 echo "repeat  sweep-run-s  array-s  merge-s  hash(run)         hash(array)"
 for k in $(seq 1 "$repeats"); do
   t0=$(now)

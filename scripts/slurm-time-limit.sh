@@ -8,14 +8,7 @@
 # bit. As root (the cluster's daemons); about four minutes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q
-S=$PWD/target/release/sweep
-work=$(mktemp -d /tmp/sweep-slurm-limit.XXXXXX)
-chmod 755 "$work"   # the daemons run as their own users
-export SLURM_LOCAL_DIR=$work/cluster
-scripts/slurm/local-cluster.sh start >/dev/null 2>&1
-export SLURM_CONF=$SLURM_LOCAL_DIR/etc/slurm.conf
-trap 'scripts/slurm/local-cluster.sh stop >/dev/null 2>&1 || true; rm -rf "$work"' EXIT
+source scripts/slurm/session.sh limit
 cat >"$work/limit.json" <<'EOF'
 {
   "name": "limit",
@@ -25,9 +18,6 @@ cat >"$work/limit.json" <<'EOF'
   "analysis": {"reference_rate": "slowish"}
 }
 EOF
-samples_hash() {
-  "$S" query --db "$1" --format csv "SELECT * FROM samples ORDER BY job_id, step" | sha256sum | cut -c1-16
-}
 id=$("$S" submit "$work/limit.json" --slurm --tasks 1 --time 1 --checkpoint-every 10 --db "$work/limit.sqlite" |
   sed -n 's/^submitted Slurm array job \([0-9]*\).*/\1/p')
 log=$work/limit.slurm/001/task-0.out

@@ -141,12 +141,7 @@ impl Cluster {
             db.to_str().unwrap(),
         ];
         args.extend_from_slice(extra);
-        let out = self.sweep_ok(&args);
-        out.lines()
-            .find_map(|l| l.strip_prefix("submitted Slurm array job "))
-            .and_then(|l| l.split(':').next())
-            .unwrap_or_else(|| panic!("no array job id in:\n{out}"))
-            .to_string()
+        array_id(&self.sweep_ok(&args))
     }
 
     /// Whether any task of the array is still queued or running.
@@ -188,6 +183,15 @@ impl Drop for Cluster {
             .env("SLURM_CONF", &self.conf)
             .output();
     }
+}
+
+/// The array job id that `sweep submit` printed.
+fn array_id(out: &str) -> String {
+    out.lines()
+        .find_map(|l| l.strip_prefix("submitted Slurm array job "))
+        .and_then(|l| l.split(':').next())
+        .unwrap_or_else(|| panic!("no array job id in:\n{out}"))
+        .to_string()
 }
 
 /// Poll `done` (every 0.2 s) until it holds, or fail after `limit`.
@@ -546,12 +550,7 @@ fn killed_task_resubmitted(
         "SELECT COUNT(*) FROM jobs WHERE status = 'pending' AND steps > 0",
     );
     assert!(partial >= 1, "the killed job's checkpoint was merged");
-    let array2 = out
-        .lines()
-        .find_map(|l| l.strip_prefix("submitted Slurm array job "))
-        .and_then(|l| l.split(':').next())
-        .unwrap()
-        .to_string();
+    let array2 = array_id(&out);
     wait_until("the resubmission to end", Duration::from_secs(180), || {
         !cluster.live(&array2)
     });

@@ -542,9 +542,8 @@ struct ProgressFile {
     path: PathBuf,
     progress: Progress,
     jobs: Vec<Job>,
-    /// Committed step of each job (index), and whether it ended.
+    /// Committed step of each job (index).
     committed: Vec<u64>,
-    ended: Vec<bool>,
     running: HashSet<usize>,
     last_write: Instant,
 }
@@ -558,7 +557,6 @@ impl ProgressFile {
     ) -> Self {
         let now = crate::provenance::utc_now();
         let mut committed = Vec::new();
-        let mut ended = Vec::new();
         let (mut done, mut failed) = (0, 0);
         for j in jobs {
             let (status, steps) = known.get(&j.id).copied().unwrap_or((JobStatus::Pending, 0));
@@ -567,7 +565,6 @@ impl ProgressFile {
             } else {
                 steps
             });
-            ended.push(matches!(status, JobStatus::Done | JobStatus::Failed));
             done += usize::from(status == JobStatus::Done);
             failed += usize::from(status == JobStatus::Failed);
         }
@@ -596,7 +593,6 @@ impl ProgressFile {
             },
             jobs: jobs.to_vec(),
             committed,
-            ended,
             running: HashSet::new(),
             last_write: Instant::now(),
         };
@@ -627,12 +623,10 @@ impl ProgressFile {
             }
             Event::JobFinished { index, steps, .. } => {
                 self.committed[*index] = *steps;
-                self.ended[*index] = true;
                 self.running.remove(index);
                 self.progress.done += 1;
             }
             Event::JobFailed { index, error } => {
-                self.ended[*index] = true;
                 self.running.remove(index);
                 self.progress.failed += 1;
                 self.progress
@@ -642,7 +636,8 @@ impl ProgressFile {
             Event::StoreFailed { .. } => self.progress.state = "stopped".into(),
             Event::CampaignFinished => {
                 if self.progress.state == "running" {
-                    self.progress.state = if self.ended.iter().all(|&e| e) {
+                    let ended = self.progress.done + self.progress.failed;
+                    self.progress.state = if ended == self.progress.jobs {
                         "finished".into()
                     } else {
                         "interrupted".into()
@@ -854,7 +849,7 @@ pub fn status(store: &Store, campaign_id: i64, db: &Path) -> anyhow::Result<()> 
         return Ok(());
     }
     let mut notes = Vec::new();
-    let mut unmerged = false;
+    let mut any_progress = false;
     for sub in &subs {
         let states = states_of(sub, &mut notes);
         let per = jobs_per_task(store, sub)?;
@@ -918,7 +913,7 @@ pub fn status(store: &Store, campaign_id: i64, db: &Path) -> anyhow::Result<()> 
                         p.updated_at
                     );
                     failures.extend(p.failures.iter().map(|f| (task, f.clone())));
-                    unmerged = true;
+                    any_progress = true;
                 }
                 None => {
                     total.jobs += jobs.len();
@@ -943,7 +938,7 @@ pub fn status(store: &Store, campaign_id: i64, db: &Path) -> anyhow::Result<()> 
             outln!("  failed in task {task}: {job}: {error}");
         }
     }
-    if unmerged {
+    if any_progress {
         outln!(
             "the table above counts what is merged; `sweep merge --db {}` brings in what the tasks have done since",
             db.display()

@@ -423,12 +423,10 @@ impl Store {
             ..Default::default()
         };
         for j in &shard_jobs {
-            let (main_status, main_steps): (JobStatus, i64) = tx
-                .query_row(
-                    "SELECT status, steps FROM main.jobs WHERE id = ?1",
-                    [&j.id],
-                    |r| Ok((r.get(0)?, r.get(1)?)),
-                )
+            let main_status: JobStatus = tx
+                .query_row("SELECT status FROM main.jobs WHERE id = ?1", [&j.id], |r| {
+                    r.get(0)
+                })
                 .map_err(main_sql)?;
             let last_sample: i64 = tx
                 .query_row(
@@ -476,6 +474,12 @@ impl Store {
                 .optional()
                 .map_err(main_sql)?
                 .unwrap_or((0, 0, 0.0, 0.0));
+            // What the shard did since its last merge.
+            let (attempts, wall, cpu) = (
+                (j.attempts - before.1).max(0),
+                (j.wall_seconds - before.2).max(0.0),
+                (j.cpu_seconds - before.3).max(0.0),
+            );
             let status = match (main_status, j.status) {
                 (JobStatus::Done, _) => JobStatus::Done,
                 (_, JobStatus::Running) if !live => JobStatus::Pending,
@@ -486,15 +490,7 @@ impl Store {
                     wall_seconds = wall_seconds + ?4, cpu_seconds = cpu_seconds + ?5,
                     host = COALESCE(?6, host), started_at = COALESCE(started_at, ?7)
                  WHERE id = ?1",
-                params![
-                    j.id,
-                    j.steps,
-                    (j.attempts - before.1).max(0),
-                    (j.wall_seconds - before.2).max(0.0),
-                    (j.cpu_seconds - before.3).max(0.0),
-                    j.host,
-                    j.started_at
-                ],
+                params![j.id, j.steps, attempts, wall, cpu, j.host, j.started_at],
             )
             .map_err(main_sql)?;
             if main_status != JobStatus::Done {
@@ -508,12 +504,10 @@ impl Store {
                 )
                 .map_err(main_sql)?;
             }
-            let grew = added > 0
-                || j.steps != before.0
-                || j.wall_seconds != before.2
-                || main_status != status
-                || main_steps < j.steps;
-            if status == JobStatus::Done && grew {
+            // A done job's summary reads all its samples and its time: again
+            // when it has just become done, or either grew.
+            let changed = main_status != JobStatus::Done || added > 0 || wall > 0.0 || cpu > 0.0;
+            if status == JobStatus::Done && changed {
                 write_summary(&tx, &j.id).map_err(main_sql)?;
             }
             match status {
