@@ -311,7 +311,8 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
     };
     let mut jobs = campaign.jobs.clone();
     let mut rows = HashMap::new();
-    let mut busy: HashMap<String, String> = HashMap::new();
+    // Jobs that a live task of an earlier submission holds.
+    let mut busy: HashSet<String> = HashSet::new();
     if let (Some(store), Some(id)) = (store.as_mut(), campaign_id) {
         if !args.dry_run {
             adaptive::catch_up(store, id, &campaign, &mut jobs)?;
@@ -324,33 +325,25 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
         for sub in store.submissions(id)? {
             let states = states_of(&sub, &mut notes);
             for (task, tj) in jobs_per_task(store, &sub)?.into_iter().enumerate() {
-                if let Some(state) = states.get(&task).filter(|s| slurm::is_live(s)) {
-                    for j in tj {
-                        busy.insert(
-                            j.job_id,
-                            format!(
-                                "{}_{task} {state}",
-                                sub.array_job_id.clone().unwrap_or_default()
-                            ),
-                        );
-                    }
+                if states.get(&task).is_some_and(|s| slurm::is_live(s)) {
+                    busy.extend(tj.into_iter().map(|j| j.job_id));
                 }
             }
         }
     }
     // What is neither done nor running: with what is left of its cost.
     let (mut done, mut failed) = (0usize, 0usize);
-    let mut todo: Vec<(&Job, f64, Option<u64>)> = Vec::new();
+    let mut todo: Vec<(&Job, f64)> = Vec::new();
     for j in &jobs {
         let row = rows.get(&j.id);
         match row.map(|r| r.status) {
             Some(JobStatus::Done) => done += 1,
             Some(JobStatus::Failed) if !args.retry_failed => failed += 1,
-            _ if busy.contains_key(&j.id) => {}
+            _ if busy.contains(&j.id) => {}
             _ => {
                 let steps = row.map_or(0, |r| r.steps);
                 let left = 1.0 - steps as f64 / j.total_steps.max(1) as f64;
-                todo.push((j, j.cost * left.max(0.0), (steps > 0).then_some(steps)));
+                todo.push((j, j.cost * left.max(0.0)));
             }
         }
     }
