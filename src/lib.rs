@@ -12,6 +12,7 @@ pub mod runner;
 pub mod slurm;
 pub mod snapshot;
 pub mod store;
+pub mod structure_io;
 pub mod sweep;
 
 /// The message of a caught panic (`catch_unwind`'s payload).

@@ -151,3 +151,204 @@ fn the_final_state_of_a_job_exports_to_dump_xyz_and_csv() {
     let err = fails(&["snapshot", "--db", db_s]);
     assert!(err.contains("give the job"), "{err}");
 }
+
+/// sweeps/smoke.json with snapshots: every phase end, four densities and
+/// log-spaced relaxation times; written into `dir`.
+fn smoke_with_snapshots(dir: &std::path::Path) -> std::path::PathBuf {
+    let mut spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string("sweeps/smoke.json").unwrap()).unwrap();
+    spec["name"] = "smoke-snapshots".into();
+    spec["snapshots"] = serde_json::json!({
+        "phase_ends": true,
+        "densities": [0.6, 0.7, 0.8, 0.9],
+        "relaxation": { "first_ns": 0.01, "per_decade": 2 }
+    });
+    let path = dir.join("smoke-snapshots.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&spec).unwrap()).unwrap();
+    path
+}
+
+/// BLAKE3 of every snapshot row (job, step, phase, label, density by bits,
+/// time by bits, state bytes), in (job, step) order, and the row count.
+fn snapshots_hash(db: &std::path::Path) -> (String, usize) {
+    let conn = Connection::open(db).unwrap();
+    let mut st = conn
+        .prepare(
+            "SELECT job_id, step, phase, label, density, time_ns, particles, state
+             FROM snapshots ORDER BY job_id, step",
+        )
+        .unwrap();
+    let mut rows = st.query([]).unwrap();
+    let mut h = blake3::Hasher::new();
+    let mut n = 0;
+    while let Some(r) = rows.next().unwrap() {
+        h.update(r.get::<_, String>(0).unwrap().as_bytes());
+        h.update(&r.get::<_, i64>(1).unwrap().to_le_bytes());
+        h.update(r.get::<_, String>(2).unwrap().as_bytes());
+        h.update(r.get::<_, String>(3).unwrap().as_bytes());
+        h.update(&r.get::<_, f64>(4).unwrap().to_bits().to_le_bytes());
+        h.update(&r.get::<_, f64>(5).unwrap().to_bits().to_le_bytes());
+        h.update(&r.get::<_, i64>(6).unwrap().to_le_bytes());
+        h.update(&r.get::<_, Vec<u8>>(7).unwrap());
+        n += 1;
+    }
+    (h.finalize().to_hex().to_string(), n)
+}
+
+#[test]
+fn a_job_records_its_snapshots_at_phase_ends_densities_and_relaxation_times() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = smoke_with_snapshots(dir.path());
+    let db = dir.path().join("snap.sqlite");
+    let db_s = db.to_str().unwrap();
+    succeeds(&["run", spec.to_str().unwrap(), "--db", db_s]);
+    let conn = Connection::open(&db).unwrap();
+    let id: String = conn
+        .query_row(
+            "SELECT j.id FROM jobs j JOIN campaign_jobs cj ON cj.job_id = j.id
+             WHERE cj.rate = 's2' AND j.seed = 2",
+            [],
+            |r| r.get(0),
+        )
+        .unwrap();
+    let rows: Vec<(i64, String, String, f64)> = conn
+        .prepare(
+            "SELECT step, phase, label, density FROM snapshots WHERE job_id = ?1 ORDER BY step",
+        )
+        .unwrap()
+        .query_map([&id], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)))
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    let labels: Vec<&str> = rows.iter().map(|r| r.2.as_str()).collect();
+    // The start, the pre-relaxation's end, four densities, the compression's
+    // end, then t = 0.01, 0.0316, 0.1, 0.316 ns and the end (0.5 ns, also
+    // the post-relaxation's end).
+    assert_eq!(labels.len(), 12, "{labels:?}");
+    assert_eq!(labels[0], "start");
+    assert_eq!(labels[1], "end of pre_relax");
+    assert_eq!(&labels[2..6], ["rho=0.6", "rho=0.7", "rho=0.8", "rho=0.9"]);
+    assert_eq!(labels[6], "end of compression");
+    assert_eq!(
+        &labels[7..11],
+        ["t=0.01 ns", "t=0.03162 ns", "t=0.1 ns", "t=0.3162 ns"]
+    );
+    assert!(labels[11].contains("end of post_relax"), "{labels:?}");
+    assert_eq!(rows[0].1, "pre_relax");
+    assert_eq!(rows[11].1, "done");
+    for (k, rho) in [(2, 0.6), (3, 0.7), (4, 0.8), (5, 0.9)] {
+        // The first step at or past the density: above it by less than one
+        // step's growth (2ε = 8e-5 of it at s2).
+        let d = rows[k].3;
+        assert!(d >= rho && d < rho * (1.0 + 1e-4), "{}: {d}", labels[k]);
+    }
+    assert!((rows[6].3 - 0.95).abs() < 1e-12, "{}", rows[6].3);
+    // The last snapshot is the final state: the final checkpoint's bytes.
+    let (last_state, checkpoint): (Vec<u8>, Vec<u8>) = conn
+        .query_row(
+            "SELECT s.state, c.bytes FROM snapshots s JOIN checkpoints c ON c.job_id = s.job_id
+             WHERE s.job_id = ?1 ORDER BY s.step DESC LIMIT 1",
+            [&id],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )
+        .unwrap();
+    assert_eq!(last_state, checkpoint);
+    // Every job has the same twelve points.
+    let per_job: Vec<i64> = conn
+        .prepare("SELECT COUNT(*) FROM snapshots GROUP BY job_id")
+        .unwrap()
+        .query_map([], |r| r.get(0))
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    assert_eq!(per_job, vec![12; 8]);
+
+    // --list, and an export by label whose cell is the recorded density.
+    let (list, _) = succeeds(&["snapshot", "--db", db_s, "--job", &id[..10], "--list"]);
+    assert!(
+        list.contains("12 snapshot(s)") && list.contains("rho=0.8"),
+        "{list}"
+    );
+    let (xyz, err) = succeeds(&["snapshot", "--db", db_s, "--job", &id, "--point", "rho=0.8"]);
+    assert!(err.contains("snapshot \"rho=0.8\""), "{err}");
+    let lattice = xyz.lines().nth(1).unwrap();
+    let side_nm = numbers(
+        lattice
+            .split("Lattice=\"")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap(),
+    )[0];
+    let density = 120.0 * std::f64::consts::PI / 4.0 * 100.0 / (side_nm * side_nm);
+    assert!(
+        (density - rows[4].3).abs() < 1e-12,
+        "{density} vs {}",
+        rows[4].3
+    );
+    // By index, and every frame in one file.
+    let (by_index, _) = succeeds(&["snapshot", "--db", db_s, "--job", &id, "--point", "4"]);
+    assert_eq!(by_index, xyz);
+    let (all, _) = succeeds(&["snapshot", "--db", db_s, "--job", &id, "--point", "all"]);
+    assert_eq!(all.lines().filter(|l| *l == "120").count(), 12);
+    // A point that does not exist names the ones that do.
+    let e = fails(&[
+        "snapshot", "--db", db_s, "--job", &id, "--point", "rho=0.85",
+    ]);
+    assert!(
+        e.contains("no snapshot \"rho=0.85\"") && e.contains("4 \"rho=0.8\""),
+        "{e}"
+    );
+    let e = fails(&[
+        "snapshot", "--db", db_s, "--job", &id, "--point", "all", "--format", "csv",
+    ]);
+    assert!(e.contains("12 frames do not fit one CSV table"), "{e}");
+
+    // Recording snapshots changes no trajectory: the same jobs without them
+    // have the same samples, bit for bit.
+    let plain = dir.path().join("plain.sqlite");
+    succeeds(&["run", "sweeps/smoke.json", "--db", plain.to_str().unwrap()]);
+    assert_eq!(
+        common::cli::samples_hash(&plain),
+        common::cli::samples_hash(&db)
+    );
+}
+
+#[test]
+fn snapshots_of_a_job_killed_and_resumed_are_bit_identical() {
+    use common::cli::{count, samples_hash, stderr_lines, sweep_child, wait_for_lines};
+    let dir = tempfile::tempdir().unwrap();
+    let spec = smoke_with_snapshots(dir.path());
+    let spec_s = spec.to_str().unwrap();
+    let reference = dir.path().join("reference.sqlite");
+    succeeds(&[
+        "run",
+        spec_s,
+        "--db",
+        reference.to_str().unwrap(),
+        "--jobs",
+        "1",
+    ]);
+
+    let db = dir.path().join("killed.sqlite");
+    let db_s = db.to_str().unwrap();
+    // Killed twice: after the third and after the sixth committed checkpoint.
+    for checkpoints in [3, 6] {
+        let mut child = sweep_child(&["run", spec_s, "--db", db_s, "--checkpoint-every", "0.05"]);
+        wait_for_lines(&mut stderr_lines(&mut child), "checkpoint ", checkpoints);
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+    }
+    let unfinished = count(
+        &db,
+        "SELECT COUNT(*) FROM jobs j JOIN checkpoints c ON c.job_id = j.id WHERE j.status != 'done' AND c.step > 0",
+    );
+    assert!(unfinished >= 1, "nothing was mid-job when killed");
+    let stored = count(&db, "SELECT COUNT(*) FROM snapshots");
+    assert!((1..96).contains(&stored), "{stored} snapshots when killed");
+    succeeds(&["run", spec_s, "--db", db_s]);
+    assert_eq!(snapshots_hash(&db), snapshots_hash(&reference));
+    assert_eq!(snapshots_hash(&db).1, 96);
+    assert_eq!(samples_hash(&db), samples_hash(&reference));
+}

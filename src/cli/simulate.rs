@@ -9,7 +9,9 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::engine::params::{study_rate, JobParams, STUDY_RATES};
+use crate::engine::sim::{LogTimes, SnapshotPoint, SnapshotRequest};
 use crate::engine::{Phase, Sample, Simulation};
+use crate::snapshot::Snapshot;
 
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
@@ -22,9 +24,14 @@ pub struct SimulateArgs {
     /// Seed of the initial structure.
     #[arg(long, default_value_t = 1, allow_hyphen_values = true, value_parser = super::seed_number)]
     pub seed: u64,
-    /// Number of particles N.
-    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = super::whole_number)]
-    pub particles: usize,
+    /// Number of particles N (default 1000, or the --init file's).
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
+    pub particles: Option<usize>,
+    /// Start from the structure in this file (a LAMMPS data file with
+    /// atom_style sphere, or a CSV with the cell side, as `sweep structure`
+    /// writes them) instead of growing one; its cell sets the initial density.
+    #[arg(long, value_name = "FILE", conflicts_with = "initial_structure")]
+    pub init: Option<PathBuf>,
     /// Time step as a multiple of T (0.04 T ≈ 29.6 fs).
     #[arg(long, allow_hyphen_values = true)]
     pub dt_factor: Option<f64>,
@@ -75,9 +82,76 @@ pub struct SimulateArgs {
     /// bit-identically, and its trajectory file is the same.
     #[arg(long)]
     pub checkpoint: Option<PathBuf>,
+    /// Write particle-level snapshots into this folder, one file per
+    /// snapshot (`step-<step>.<format>`) and `index.csv` (step, phase,
+    /// label, density, time); by default at the start and the end of each
+    /// phase.
+    #[arg(long, value_name = "DIR")]
+    pub snapshots: Option<PathBuf>,
+    /// Snapshots at the start and the end of each phase (the default when no
+    /// other --snapshot-… option is given).
+    #[arg(long, requires = "snapshots")]
+    pub snapshot_phase_ends: bool,
+    /// Snapshots at these densities of the compression (comma-separated).
+    #[arg(
+        long,
+        requires = "snapshots",
+        value_delimiter = ',',
+        value_name = "RHO,…"
+    )]
+    pub snapshot_densities: Vec<f64>,
+    /// Snapshots at log-spaced times of the post-relaxation: the first time in
+    /// ns and the points per decade, e.g. `0.01,2`.
+    #[arg(long, requires = "snapshots", value_name = "FIRST_NS,PER_DECADE")]
+    pub snapshot_relaxation: Option<String>,
+    /// Format of the snapshot files.
+    #[arg(long, value_enum, default_value_t = super::snapshot::SnapshotFormat::Xyz)]
+    pub snapshot_format: super::snapshot::SnapshotFormat,
 }
 
 impl SimulateArgs {
+    /// The snapshots asked for (empty without --snapshots), validated.
+    pub fn snapshot_request(&self, job: &JobParams) -> anyhow::Result<SnapshotRequest> {
+        if self.snapshots.is_none() {
+            return Ok(SnapshotRequest::default());
+        }
+        let relaxation = match &self.snapshot_relaxation {
+            None => None,
+            Some(text) => {
+                let parsed = text.split_once(',').and_then(|(a, b)| {
+                    Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<u32>().ok()?))
+                });
+                let Some((first_ns, per_decade)) = parsed else {
+                    bail!(
+                        "--snapshot-relaxation: expected FIRST_NS,PER_DECADE (e.g. 0.01,2), got {text:?}"
+                    );
+                };
+                Some(LogTimes {
+                    first_ns,
+                    per_decade,
+                })
+            }
+        };
+        let mut request = SnapshotRequest {
+            phase_ends: self.snapshot_phase_ends,
+            densities: self.snapshot_densities.clone(),
+            relaxation,
+        };
+        if request.is_empty() {
+            request.phase_ends = true;
+        }
+        let p = &job.protocol;
+        request
+            .validate("--snapshot", p.initial_density, p.target_density)
+            .map_err(|e| {
+                let option = match e.path.split('.').nth(1) {
+                    Some(field) if field.starts_with("densities") => "--snapshot-densities",
+                    _ => "--snapshot-relaxation",
+                };
+                anyhow::anyhow!("{option}: must be {}, got {}", e.expected, e.found)
+            })?;
+        Ok(request)
+    }
     /// The job the arguments describe (validated by the engine).
     pub fn job(&self) -> anyhow::Result<JobParams> {
         let strain = match (&self.rate, self.strain_per_step) {
@@ -90,7 +164,7 @@ impl SimulateArgs {
             (Some(_), Some(_)) => unreachable!("clap rejects both"),
         };
         let mut job = JobParams::study(strain, self.seed);
-        job.particles = self.particles;
+        job.particles = self.particles.unwrap_or(1000);
         let p = &mut job.protocol;
         if let Some(v) = self.dt_factor {
             p.dt_factor = v;
@@ -117,10 +191,24 @@ impl SimulateArgs {
         laws.friction.enabled &= !self.no_friction;
         laws.hamaker.enabled &= !self.no_hamaker;
         laws.bonds.enabled &= !self.no_bonds;
-        let job = self
+        let mut job = self
             .set
             .iter()
             .try_fold(job, |job, s| set_parameter(job, s))?;
+        if let Some(path) = &self.init {
+            let loaded = crate::structure_io::read(path, &job, self.particles)
+                .map_err(|e| anyhow::anyhow!("--init {e}"))?;
+            if loaded.overlapping_pairs > 0 {
+                errln!(
+                    "{}: {} overlapping pair(s), the deepest by {:.2e} d (the limit is {} d)",
+                    path.display(),
+                    loaded.overlapping_pairs,
+                    loaded.max_overlap_d,
+                    crate::structure_io::MAX_INITIAL_OVERLAP_D
+                );
+            }
+            crate::structure_io::attach(&mut job, path.display().to_string(), &loaded);
+        }
         job.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
         Ok(job)
     }
@@ -250,6 +338,12 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         None => (Simulation::new(&job)?, Vec::new(), Vec::new(), 0.0),
     };
     let total = sim.plan().total_steps();
+    let request = args.snapshot_request(&job)?;
+    let points = sim.snapshot_points(&request);
+    let mut snapshots = SnapshotFiles::open(args)?;
+    // Files of points at or before the step resumed from are already written,
+    // but writing one again gives the same bytes.
+    let mut next_point = points.partition_point(|p| p.step < sim.state().step);
     let terminal = std::io::stderr().is_terminal();
     let bar = if terminal {
         let bar = ProgressBar::new(total);
@@ -274,8 +368,14 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         if sim.is_done() {
             break Ok(());
         }
+        if let Some(files) = &mut snapshots {
+            files.write_due(&sim, &points, &mut next_point)?;
+        }
         let phase = sim.phase();
-        match sim.run(chunk, &mut samples) {
+        let to_point = points
+            .get(next_point)
+            .map_or(u64::MAX, |p| p.step - sim.state().step);
+        match sim.run(chunk.min(to_point), &mut samples) {
             Ok(status) => {
                 if status.phase_ended {
                     let p = sim.units().stress_to_mpa(sim.last_observables().pressure());
@@ -324,6 +424,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         }
     };
     bar.finish_and_clear();
+    if let (Some(files), true) = (&mut snapshots, outcome.is_ok()) {
+        files.write_due(&sim, &points, &mut next_point)?;
+        files.finish(&sim, &points, next_point)?;
+    }
     let wall = wall_before + started.elapsed().as_secs_f64();
     if let (Some(path), true) = (&args.checkpoint, sim.is_done()) {
         write_checkpoint(path, &params_json, &sim, &samples, &end_pressure, wall)?;
@@ -440,4 +544,93 @@ fn write_csv(path: &PathBuf, samples: &[Sample]) -> anyhow::Result<()> {
     w.flush()
         .with_context(|| format!("{}: cannot write", path.display()))?;
     Ok(())
+}
+
+/// `--snapshots DIR`: one file per snapshot point and an index.
+struct SnapshotFiles {
+    dir: PathBuf,
+    format: super::snapshot::SnapshotFormat,
+}
+
+impl SnapshotFiles {
+    fn open(args: &SimulateArgs) -> anyhow::Result<Option<Self>> {
+        let Some(dir) = &args.snapshots else {
+            return Ok(None);
+        };
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("--snapshots {}: cannot create the folder", dir.display()))?;
+        Ok(Some(SnapshotFiles {
+            dir: dir.clone(),
+            format: args.snapshot_format,
+        }))
+    }
+
+    fn extension(&self) -> &'static str {
+        use super::snapshot::SnapshotFormat as F;
+        match self.format {
+            F::Dump => "dump",
+            F::Xyz => "xyz",
+            F::Csv => "csv",
+        }
+    }
+
+    /// Write the files of the points due at the current step (atomically:
+    /// a sibling file, then a rename).
+    fn write_due(
+        &mut self,
+        sim: &Simulation,
+        points: &[SnapshotPoint],
+        next: &mut usize,
+    ) -> anyhow::Result<()> {
+        use super::snapshot::SnapshotFormat as F;
+        while let Some(p) = points.get(*next) {
+            if p.step != sim.state().step {
+                break;
+            }
+            let snapshot = Snapshot::of(sim, "simulate");
+            let name = format!("step-{:012}.{}", p.step, self.extension());
+            let path = self.dir.join(&name);
+            let tmp = self.dir.join(format!(".{name}.tmp"));
+            let mut w = std::io::BufWriter::new(
+                std::fs::File::create(&tmp)
+                    .with_context(|| format!("cannot write {}", tmp.display()))?,
+            );
+            match self.format {
+                F::Dump => snapshot.write_lammps_dump(&mut w)?,
+                F::Xyz => snapshot.write_extended_xyz(&mut w)?,
+                F::Csv => snapshot.write_csv(&mut w)?,
+            }
+            w.flush()?;
+            drop(w);
+            std::fs::rename(&tmp, &path)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            *next += 1;
+        }
+        Ok(())
+    }
+
+    /// The index of every file written (after a resume, the earlier run's
+    /// too: the points are the job's, all written once it is done).
+    fn finish(
+        &self,
+        sim: &Simulation,
+        points: &[SnapshotPoint],
+        written: usize,
+    ) -> anyhow::Result<()> {
+        let path = self.dir.join("index.csv");
+        let mut text = String::from("step,label,density,time_ns,file\n");
+        let dt_ns = sim.dt() * sim.units().time_ns();
+        for p in &points[..written] {
+            text.push_str(&format!(
+                "{},\"{}\",{},{},step-{:012}.{}\n",
+                p.step,
+                p.label,
+                p.density,
+                p.step as f64 * dt_ns,
+                p.step,
+                self.extension()
+            ));
+        }
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
+    }
 }

@@ -167,7 +167,7 @@ fn merge_campaign(
 /// Print what merges did; the refusals, for the caller to report.
 fn report_merges(merged: &[Merged], verbose: bool) -> anyhow::Result<Vec<String>> {
     let mut refused = Vec::new();
-    let (mut samples, mut checkpoints, mut shards) = (0, 0, 0);
+    let (mut samples, mut snapshots, mut checkpoints, mut shards) = (0, 0, 0, 0);
     for m in merged {
         match &m.outcome {
             MergeOutcome::Missing => {
@@ -190,6 +190,7 @@ fn report_merges(merged: &[Merged], verbose: bool) -> anyhow::Result<Vec<String>
             MergeOutcome::Merged(c) => {
                 shards += 1;
                 samples += c.samples;
+                snapshots += c.snapshots;
                 checkpoints += c.checkpoints;
                 if verbose {
                     outln!(
@@ -207,8 +208,13 @@ fn report_merges(merged: &[Merged], verbose: bool) -> anyhow::Result<Vec<String>
         }
     }
     if shards > 0 || verbose {
+        let snapshots = if snapshots > 0 {
+            format!(", {snapshots} new snapshot(s)")
+        } else {
+            String::new()
+        };
         outln!(
-            "merged {shards} shard(s): {samples} new sample(s), {checkpoints} newer checkpoint(s)"
+            "merged {shards} shard(s): {samples} new sample(s){snapshots}, {checkpoints} newer checkpoint(s)"
         );
     }
     Ok(refused)

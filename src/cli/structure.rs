@@ -1,6 +1,7 @@
 //! `sweep structure`: write the initial structure of a job (the grown tree, or
 //! random sequential addition) as a LAMMPS data file or CSV, so that other
-//! engines start from the same positions.
+//! engines start from the same positions (and `simulate --init` or a spec's
+//! `initial_structure: {"file": …}` read it back, bit for bit).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -12,12 +13,13 @@ use crate::engine::init;
 use crate::engine::params::JobParams;
 use crate::engine::schedule::side_for_density;
 use crate::engine::units::Units;
+use crate::structure_io;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum StructureFormat {
     /// LAMMPS data file, `atom_style sphere`, SI units, z = 0.
     Lammps,
-    /// CSV: x_nm, y_nm.
+    /// CSV: `# side_nm = L`, then x_nm, y_nm.
     Csv,
 }
 
@@ -63,59 +65,26 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
     let c = Coefficients::new(&job.model);
     let side = side_for_density(job.particles, args.density);
     let (x, y) = init::build(
-        job.protocol.initial_structure,
+        &job.protocol.initial_structure,
         job.particles,
         side,
         1.0 - c.equilibrium_overlap(),
         job.seed,
     )?;
     let units = Units::of(&job.model.material);
-    let d = units.length_m;
+    let title = format!(
+        "sweep initial structure ({}), seed {}, N = {}, density {}",
+        job.protocol.initial_structure.name(),
+        args.seed,
+        args.particles,
+        args.density
+    );
     let mut w = super::output(&args.out)?;
     match args.format {
         StructureFormat::Lammps => {
-            writeln!(
-                w,
-                "LAMMPS data file: sweep initial structure ({}), seed {}, N = {}, density {} (SI units)",
-                job.protocol.initial_structure.name(),
-                args.seed,
-                args.particles,
-                args.density
-            )?;
-            writeln!(w)?;
-            writeln!(w, "{} atoms", x.len())?;
-            writeln!(w, "1 atom types")?;
-            writeln!(w)?;
-            writeln!(w, "0 {:e} xlo xhi", side * d)?;
-            writeln!(w, "0 {:e} ylo yhi", side * d)?;
-            writeln!(w, "{:e} {:e} zlo zhi", -0.5 * d, 0.5 * d)?;
-            writeln!(w)?;
-            writeln!(w, "Atoms # sphere")?;
-            writeln!(w)?;
-            for k in 0..x.len() {
-                // id type diameter density x y z
-                writeln!(
-                    w,
-                    "{} 1 {:e} {:e} {:e} {:e} 0",
-                    k + 1,
-                    d,
-                    job.model.material.density_kg_m3,
-                    x[k] * d,
-                    y[k] * d
-                )?;
-            }
+            structure_io::write_lammps_data(&mut w, &job, &x, &y, side, &title)?
         }
-        StructureFormat::Csv => {
-            writeln!(w, "x_nm,y_nm")?;
-            for k in 0..x.len() {
-                writeln!(
-                    w,
-                    "{:e},{:e}",
-                    units.length_to_nm(x[k]),
-                    units.length_to_nm(y[k])
-                )?;
-            }
-        }
+        StructureFormat::Csv => structure_io::write_csv(&mut w, &job, &x, &y, side, &title)?,
     }
     w.flush()?;
     // The file's own content on stdout stays clean: the summary goes to stderr then.

@@ -212,16 +212,22 @@ pub fn random_sequential_addition(
 /// disks in the periodic cell of side `side`; `bond_distance` is the tree's
 /// centre distance (r_eq = d − h_eq).
 pub fn build(
-    kind: InitialStructure,
+    kind: &InitialStructure,
     particles: usize,
     side: f64,
     bond_distance: f64,
     seed: u64,
-) -> Result<(Vec<f64>, Vec<f64>), GrowthError> {
-    match kind {
-        InitialStructure::Tree => grow_tree(particles, side, bond_distance, seed),
-        InitialStructure::Rsa => random_sequential_addition(particles, side, seed),
-    }
+) -> Result<(Vec<f64>, Vec<f64>), super::EngineError> {
+    Ok(match kind {
+        InitialStructure::Tree => grow_tree(particles, side, bond_distance, seed)?,
+        InitialStructure::Rsa => random_sequential_addition(particles, side, seed)?,
+        InitialStructure::File(f) => {
+            return Err(super::EngineError::Structure(format!(
+                "{}: a structure read from a file is not generated",
+                f.path
+            )))
+        }
+    })
 }
 
 /// Index of the placed particle nearest to (px, py), minimum image; ties to the lower index.

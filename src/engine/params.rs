@@ -239,8 +239,8 @@ impl Default for Sampling {
 }
 
 /// The generator of the initial structure (MODEL.md §3.1 and its
-/// reconstruction).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// reconstruction), or a file made elsewhere.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum InitialStructure {
     /// The study's structure: one connected random tree of particles at the
@@ -253,23 +253,94 @@ pub enum InitialStructure {
     /// bonds until the attraction brings particles together. Its jamming
     /// limit is an area fraction of 0.547.
     Rsa,
+    /// Positions read from a file (`{"file": "PATH"}` in a spec: a LAMMPS
+    /// data file, `atom_style sphere`, or a CSV; see `structure_io`). Its
+    /// cell sets the initial density; its content, not its path, is part of
+    /// the job's identity.
+    File(StructureFile),
+}
+
+/// An initial structure read from a file. The sweep layer reads, checks and
+/// hashes it ([`crate::structure_io::load`]); the engine only takes what was
+/// loaded.
+#[derive(Clone, Default, Serialize, Deserialize)]
+#[serde(from = "StructureFileRepr")]
+pub struct StructureFile {
+    /// Where it was read, `{seed}` replaced by the job's seed (not part of
+    /// the identity: the same content elsewhere is the same job).
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub path: String,
+    /// BLAKE3 of the file's bytes, hex.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub blake3: String,
+    /// The positions, once loaded (never serialised).
+    #[serde(skip)]
+    pub loaded: Option<std::sync::Arc<crate::engine::Structure>>,
+}
+
+/// A spec writes `{"file": "PATH"}`; a stored job `{"file": {"path": …, "blake3": …}}`.
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum StructureFileRepr {
+    Path(String),
+    Full(StructureFileFields),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StructureFileFields {
+    #[serde(default)]
+    path: String,
+    #[serde(default)]
+    blake3: String,
+}
+
+impl From<StructureFileRepr> for StructureFile {
+    fn from(r: StructureFileRepr) -> Self {
+        let (path, blake3) = match r {
+            StructureFileRepr::Path(path) => (path, String::new()),
+            StructureFileRepr::Full(f) => (f.path, f.blake3),
+        };
+        StructureFile {
+            path,
+            blake3,
+            loaded: None,
+        }
+    }
+}
+
+impl PartialEq for StructureFile {
+    fn eq(&self, other: &Self) -> bool {
+        self.path == other.path && self.blake3 == other.blake3
+    }
+}
+
+impl std::fmt::Debug for StructureFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StructureFile")
+            .field("path", &self.path)
+            .field("blake3", &self.blake3)
+            .field("loaded", &self.loaded.as_ref().map(|s| s.x.len()))
+            .finish()
+    }
 }
 
 impl InitialStructure {
-    /// Its name in a spec.
-    pub fn name(self) -> &'static str {
+    /// Its name in a spec (`file` for a file).
+    pub fn name(&self) -> &'static str {
         match self {
             InitialStructure::Tree => "tree",
             InitialStructure::Rsa => "rsa",
+            InitialStructure::File(_) => "file",
         }
     }
 
     /// The densest initial structure this generator reaches in a bounded
     /// number of attempts.
-    pub fn max_density(self) -> f64 {
+    pub fn max_density(&self) -> f64 {
         match self {
             // Hexagonal packing.
-            InitialStructure::Tree => 0.9069,
+            InitialStructure::Tree | InitialStructure::File(_) => 0.9069,
             // Below RSA's jamming limit 0.547, where the attempts needed per
             // placed disk diverge.
             InitialStructure::Rsa => 0.53,
@@ -478,7 +549,7 @@ impl Protocol {
             &p("initial_density"),
             self.initial_density > 0.0 && self.initial_density < densest,
             &match self.initial_structure {
-                InitialStructure::Tree => {
+                InitialStructure::Tree | InitialStructure::File(_) => {
                     format!("in (0, {densest}) (area fraction below hexagonal packing)")
                 }
                 InitialStructure::Rsa => format!(
@@ -654,18 +725,28 @@ impl JobParams {
     /// (`protocol.initial_structure` = `tree`), so the jobs that existed before
     /// it keep their ids and their stored results.
     pub fn identity_bytes(&self) -> Vec<u8> {
-        let json = serde_json::to_string(self).expect("params serialise");
-        match self.protocol.initial_structure {
+        match &self.protocol.initial_structure {
             // The field is the protocol's first, and compact JSON has exactly
             // one such key: removing it gives the bytes of version 4.
-            InitialStructure::Tree => json
+            InitialStructure::Tree => serde_json::to_string(self)
+                .expect("params serialise")
                 .replacen(
                     r#""protocol":{"initial_structure":"tree","#,
                     r#""protocol":{"#,
                     1,
                 )
                 .into_bytes(),
-            InitialStructure::Rsa => json.into_bytes(),
+            InitialStructure::Rsa => serde_json::to_vec(self).expect("params serialise"),
+            // The content's hash, not the path.
+            InitialStructure::File(f) => {
+                let mut anonymous = self.clone();
+                anonymous.protocol.initial_structure = InitialStructure::File(StructureFile {
+                    path: String::new(),
+                    blake3: f.blake3.clone(),
+                    loaded: None,
+                });
+                serde_json::to_vec(&anonymous).expect("params serialise")
+            }
         }
     }
 

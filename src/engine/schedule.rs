@@ -164,6 +164,25 @@ pub fn log_grid(phase_steps: u64, first_steps: f64, per_decade: u32) -> Vec<u64>
     grid
 }
 
+/// The first compression step (at least 1) after which the density is at
+/// least `level`, or the last step when the compression never reaches it.
+pub fn first_step_at_density(schedule: &CompressionSchedule, particles: usize, level: f64) -> u64 {
+    let from = density_of(particles, schedule.initial_side);
+    let density = |n: u64| density_of(particles, schedule.side_after(n));
+    // Estimate, then correct (the density is monotone in n).
+    let est = (0.5 * (from / level).ln() / schedule.log_factor)
+        .ceil()
+        .max(1.0) as u64;
+    let mut n = est.min(schedule.steps);
+    while n > 1 && density(n - 1) >= level {
+        n -= 1;
+    }
+    while n < schedule.steps && density(n) < level {
+        n += 1;
+    }
+    n
+}
+
 /// Sample points of the compression: the first step at which the density
 /// reaches each multiple ρ₀ + kΔρ, then the last step (the target) as a
 /// block of that step alone, so that the trajectory holds the state at the
@@ -175,7 +194,6 @@ pub fn density_grid(
 ) -> Vec<u64> {
     let from = density_of(particles, schedule.initial_side);
     let to = density_of(particles, schedule.final_side);
-    let density = |n: u64| density_of(particles, schedule.side_after(n));
     let mut grid = Vec::new();
     let mut k = 1u64;
     loop {
@@ -183,17 +201,7 @@ pub fn density_grid(
         if level >= to {
             break;
         }
-        // First n with density(n) ≥ level: estimate, then correct (density is monotone).
-        let est = (0.5 * (from / level).ln() / schedule.log_factor)
-            .ceil()
-            .max(1.0) as u64;
-        let mut n = est.min(schedule.steps);
-        while n > 1 && density(n - 1) >= level {
-            n -= 1;
-        }
-        while density(n) < level {
-            n += 1;
-        }
+        let n = first_step_at_density(schedule, particles, level);
         if grid.last() != Some(&n) && n < schedule.steps {
             grid.push(n);
         }

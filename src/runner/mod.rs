@@ -26,6 +26,7 @@ use std::time::Duration;
 
 use crossbeam_channel::{bounded, unbounded};
 
+use crate::store::snapshots::SnapshotRecord;
 use crate::store::{JobRow, JobStatus, JobTime, Store, StoreError};
 use crate::sweep::{Campaign, Job, SpecError};
 pub use events::Event;
@@ -131,6 +132,7 @@ pub(crate) enum DbMsg {
         index: usize,
         id: String,
         samples: Vec<crate::engine::Sample>,
+        snapshots: Vec<SnapshotRecord>,
         step: u64,
         phase: &'static str,
         bytes: Vec<u8>,
@@ -141,6 +143,7 @@ pub(crate) enum DbMsg {
         index: usize,
         id: String,
         samples: Vec<crate::engine::Sample>,
+        snapshots: Vec<SnapshotRecord>,
         step: u64,
         bytes: Vec<u8>,
         time: JobTime,

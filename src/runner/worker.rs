@@ -10,8 +10,10 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, Sender};
 
 use super::{host_name, Counters, DbMsg, Event, Task};
+use crate::engine::sim::SnapshotPoint;
 use crate::engine::{EngineError, Simulation};
-use crate::store::{JobTime, Store};
+use crate::store::snapshots::{SnapshotMeta, SnapshotRecord};
+use crate::store::{JobProgress, JobTime, Store};
 
 /// CPU time of the calling thread, in seconds (0 where the OS does not say).
 pub(crate) fn thread_cpu_seconds() -> f64 {
@@ -139,6 +141,15 @@ fn run_job(
     let chunk = sim.chunk_steps(50);
     let total = sim.plan().total_steps();
     let mut samples = Vec::new();
+    // Snapshot points at or before the checkpoint resumed from were committed
+    // with it.
+    let points = sim.snapshot_points(&job.snapshots);
+    let mut next_point = match resumed_at {
+        Some(step) => points.partition_point(|p| p.step <= step),
+        None => 0,
+    };
+    let mut snapshots = Vec::new();
+    take_due_snapshots(&sim, &points, &mut next_point, &mut snapshots);
     let mut last_checkpoint = Instant::now();
     loop {
         if stop.load(Ordering::SeqCst) {
@@ -148,6 +159,7 @@ fn run_job(
                 index: task.index,
                 id: job.id.clone(),
                 samples: std::mem::take(&mut samples),
+                snapshots: std::mem::take(&mut snapshots),
                 step,
                 phase: sim.phase().name(),
                 bytes: sim.checkpoint(),
@@ -157,12 +169,18 @@ fn run_job(
             Counters::add(&counters.worker_overhead_ns, t);
             return Ok(());
         }
+        // Stop at the next snapshot point (the chunking never changes the
+        // trajectory).
+        let to_point = points
+            .get(next_point)
+            .map_or(u64::MAX, |p| p.step - sim.state().step);
         let t0 = Instant::now();
         let status = sim
-            .run(chunk, &mut samples)
+            .run(chunk.min(to_point), &mut samples)
             .map_err(|e: EngineError| e.to_string())?;
         let dt = t0.elapsed().as_secs_f64();
         let t = Instant::now();
+        take_due_snapshots(&sim, &points, &mut next_point, &mut snapshots);
         let obs = sim.last_observables();
         let _ = ev_tx.send(Event::JobProgress {
             index: task.index,
@@ -178,6 +196,7 @@ fn run_job(
                 index: task.index,
                 id: job.id.clone(),
                 samples: std::mem::take(&mut samples),
+                snapshots: std::mem::take(&mut snapshots),
                 step: sim.state().step,
                 bytes: sim.checkpoint(),
                 time: clock.take(),
@@ -191,6 +210,7 @@ fn run_job(
                 index: task.index,
                 id: job.id.clone(),
                 samples: std::mem::take(&mut samples),
+                snapshots: std::mem::take(&mut snapshots),
                 step: sim.state().step,
                 phase: sim.phase().name(),
                 bytes: sim.checkpoint(),
@@ -200,6 +220,42 @@ fn run_job(
             last_checkpoint = Instant::now();
         }
         Counters::add(&counters.worker_overhead_ns, t);
+    }
+}
+
+/// Take the snapshots due at the simulation's current step.
+fn take_due_snapshots(
+    sim: &Simulation,
+    points: &[SnapshotPoint],
+    next: &mut usize,
+    out: &mut Vec<SnapshotRecord>,
+) {
+    while let Some(p) = points.get(*next) {
+        if p.step != sim.state().step {
+            break;
+        }
+        out.push(snapshot_record(sim, &p.label));
+        *next += 1;
+    }
+}
+
+/// The simulation's current state as a snapshot to store.
+fn snapshot_record(sim: &Simulation, label: &str) -> SnapshotRecord {
+    let step = sim.state().step;
+    SnapshotRecord {
+        meta: SnapshotMeta {
+            step,
+            phase: if sim.is_done() {
+                "done".into()
+            } else {
+                sim.phase().name().into()
+            },
+            label: label.to_string(),
+            density: sim.density(),
+            time_ns: step as f64 * sim.dt() * sim.units().time_ns(),
+            particles: sim.state().x.len(),
+        },
+        state: sim.checkpoint(),
     }
 }
 
@@ -221,14 +277,21 @@ pub(crate) fn writer_loop(
                 index,
                 id,
                 samples,
+                snapshots,
                 step,
                 phase,
                 bytes,
                 time,
                 interrupted,
             } => {
+                let progress = JobProgress {
+                    samples: &samples,
+                    snapshots: &snapshots,
+                    step,
+                    state: &bytes,
+                };
                 let r = store
-                    .commit_checkpoint(&id, &samples, step, phase, &bytes, time)
+                    .commit_checkpoint(&id, progress, phase, time)
                     .and_then(|()| {
                         if interrupted {
                             store.mark_pending(&id)
@@ -247,12 +310,22 @@ pub(crate) fn writer_loop(
                 index,
                 id,
                 samples,
+                snapshots,
                 step,
                 bytes,
                 time,
                 run_wall,
             } => (
-                store.finish_job(&id, &samples, step, &bytes, time),
+                store.finish_job(
+                    &id,
+                    JobProgress {
+                        samples: &samples,
+                        snapshots: &snapshots,
+                        step,
+                        state: &bytes,
+                    },
+                    time,
+                ),
                 Some(Event::JobFinished {
                     index,
                     wall_seconds: run_wall,

@@ -15,6 +15,7 @@ pub mod analysis;
 pub mod compare;
 pub mod lookup;
 pub mod shards;
+pub mod snapshots;
 
 /// A finite value, or SQL NULL (NaN and ±∞ are not stored as numbers).
 fn fin(v: f64) -> Option<f64> {
@@ -34,6 +35,7 @@ pub fn migrations() -> Migrations<'static> {
         M::up(include_str!("../../migrations/0005_sliding.sql")),
         M::up(include_str!("../../migrations/0006_ledger.sql")),
         M::up(include_str!("../../migrations/0007_slurm.sql")),
+        M::up(include_str!("../../migrations/0008_snapshots.sql")),
     ])
 }
 
@@ -457,41 +459,37 @@ impl Store {
     pub fn commit_checkpoint(
         &mut self,
         job_id: &str,
-        samples: &[Sample],
-        step: u64,
+        progress: JobProgress,
         phase: &str,
-        bytes: &[u8],
         time: JobTime,
     ) -> Result<()> {
         self.transaction(|tx| {
-            write_progress(tx, job_id, samples, step, phase, bytes)?;
+            write_progress(tx, job_id, &progress, phase)?;
             tx.execute(
                 "UPDATE jobs SET steps = ?2, wall_seconds = wall_seconds + ?3, cpu_seconds = cpu_seconds + ?4 WHERE id = ?1",
-                params![job_id, step as i64, time.wall_seconds, time.cpu_seconds],
+                params![job_id, progress.step as i64, time.wall_seconds, time.cpu_seconds],
             )?;
             Ok(())
         })
     }
 
-    /// One transaction: the last samples, the final state, status done, and the
-    /// job's summary computed from all its samples.
-    pub fn finish_job(
-        &mut self,
-        job_id: &str,
-        samples: &[Sample],
-        step: u64,
-        bytes: &[u8],
-        time: JobTime,
-    ) -> Result<()> {
+    /// One transaction: the last samples and snapshots, the final state,
+    /// status done, and the job's summary computed from all its samples.
+    pub fn finish_job(&mut self, job_id: &str, progress: JobProgress, time: JobTime) -> Result<()> {
         self.transaction(|tx| {
-            write_progress(tx, job_id, samples, step, "done", bytes)?;
+            write_progress(tx, job_id, &progress, "done")?;
             tx.execute(
                 &format!(
                     "UPDATE jobs SET status = 'done', steps = ?2, wall_seconds = wall_seconds + ?3,
                     cpu_seconds = cpu_seconds + ?4, finished_at = {}, error = NULL WHERE id = ?1",
                     now_sql()
                 ),
-                params![job_id, step as i64, time.wall_seconds, time.cpu_seconds],
+                params![
+                    job_id,
+                    progress.step as i64,
+                    time.wall_seconds,
+                    time.cpu_seconds
+                ],
             )?;
             write_summary(tx, job_id)?;
             Ok(())
@@ -601,6 +599,17 @@ impl Store {
     }
 }
 
+/// What a job commits at a checkpoint: the samples and snapshots since the
+/// previous one, and its state at `step` to resume from.
+#[derive(Clone, Copy, Debug)]
+pub struct JobProgress<'a> {
+    pub samples: &'a [Sample],
+    pub snapshots: &'a [snapshots::SnapshotRecord],
+    pub step: u64,
+    /// The engine's checkpoint bytes.
+    pub state: &'a [u8],
+}
+
 /// Time a job spent since its last commit: wall clock, and the CPU time of
 /// the worker thread that ran it.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -664,12 +673,11 @@ fn write_summary(tx: &rusqlite::Transaction, job_id: &str) -> rusqlite::Result<(
 fn write_progress(
     tx: &rusqlite::Transaction,
     job_id: &str,
-    samples: &[Sample],
-    step: u64,
+    progress: &JobProgress,
     phase: &str,
-    bytes: &[u8],
 ) -> rusqlite::Result<()> {
-    insert_samples(tx, job_id, samples)?;
+    insert_samples(tx, job_id, progress.samples)?;
+    snapshots::insert_snapshots(tx, job_id, progress.snapshots)?;
     tx.execute(
         &format!(
             "INSERT INTO checkpoints (job_id, step, phase, bytes, created_at) VALUES (?1, ?2, ?3, ?4, {})
@@ -677,7 +685,7 @@ fn write_progress(
                 bytes = excluded.bytes, created_at = excluded.created_at",
             now_sql()
         ),
-        params![job_id, step as i64, phase, bytes],
+        params![job_id, progress.step as i64, phase, progress.state],
     )?;
     Ok(())
 }

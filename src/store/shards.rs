@@ -65,6 +65,8 @@ pub struct MergeCounts {
     pub jobs: usize,
     /// Samples new to the campaign database.
     pub samples: usize,
+    /// Snapshots new to the campaign database.
+    pub snapshots: usize,
     /// Checkpoints newer than the campaign database's.
     pub checkpoints: usize,
     pub done: usize,
@@ -252,7 +254,13 @@ impl Store {
         phase: &str,
         bytes: &[u8],
     ) -> Result<()> {
-        self.commit_checkpoint(job_id, &[], step, phase, bytes, super::JobTime::default())
+        let progress = super::JobProgress {
+            samples: &[],
+            snapshots: &[],
+            step,
+            state: bytes,
+        };
+        self.commit_checkpoint(job_id, progress, phase, super::JobTime::default())
     }
 
     /// Merge the shard of array task `task` of `submission`, whose jobs are
@@ -445,6 +453,7 @@ impl Store {
                 )
                 .map_err(main_sql)?;
             counts.samples += added;
+            counts.snapshots += super::snapshots::copy_from_shard(&tx, &j.id).map_err(main_sql)?;
             let main_checkpoint: Option<i64> = tx
                 .query_row(
                     "SELECT step FROM main.checkpoints WHERE job_id = ?1",

@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use super::axes::Variant;
 use super::spec::{SpecError, SweepSpec};
+use crate::engine::sim::SnapshotRequest;
 use crate::engine::{JobParams, PhasePlan, MODEL_VERSION};
 
 /// One job of a campaign.
@@ -27,6 +28,8 @@ pub struct Job {
     pub total_steps: u64,
     /// Estimated cost: particle-steps.
     pub cost: f64,
+    /// The snapshots it records (an output: not part of its identity).
+    pub snapshots: SnapshotRequest,
 }
 
 /// A loaded campaign: the spec as given, resolved, and its jobs.
@@ -89,11 +92,32 @@ impl Campaign {
             jobs: Vec::new(),
         };
         let mut jobs = Vec::new();
+        let mut notes = Vec::new();
         for v in 0..campaign.variants.len() {
             for k in 0..campaign.spec.rates.len() {
                 let seeds = campaign.spec.rates[k].seeds.seeds();
-                jobs.extend(campaign.jobs_for(v, k, &seeds)?);
+                jobs.extend(campaign.jobs_with_notes(v, k, &seeds, &mut notes)?);
             }
+        }
+        notes.dedup();
+        campaign.warnings.extend(notes);
+        // A campaign from files is another campaign when a file's content
+        // changes (its path alone is in the spec).
+        let files: Vec<&str> = jobs
+            .iter()
+            .filter_map(|j| match &j.params.protocol.initial_structure {
+                crate::engine::params::InitialStructure::File(f) => Some(f.blake3.as_str()),
+                _ => None,
+            })
+            .collect();
+        if !files.is_empty() {
+            let mut h = blake3::Hasher::new();
+            h.update(campaign.hash.as_bytes());
+            for f in files {
+                h.update(b"/structure-file=");
+                h.update(f.as_bytes());
+            }
+            campaign.hash = h.finalize().to_hex().to_string();
         }
         campaign.jobs = jobs;
         Ok(campaign)
@@ -101,19 +125,62 @@ impl Campaign {
 
     /// The jobs of variant `v` and rate `k` (indices) for the given seeds.
     pub fn jobs_for(&self, v: usize, k: usize, seeds: &[u64]) -> Result<Vec<Job>, SpecError> {
+        self.jobs_with_notes(v, k, seeds, &mut Vec::new())
+    }
+
+    /// [`Campaign::jobs_for`], with a note per initial structure file that
+    /// has overlapping particles.
+    fn jobs_with_notes(
+        &self,
+        v: usize,
+        k: usize,
+        seeds: &[u64],
+        notes: &mut Vec<String>,
+    ) -> Result<Vec<Job>, SpecError> {
         let variant = &self.variants[v];
         let rate = &self.spec.rates[k];
         let scene = &variant.scene;
         let strain = self.spec.strain_of(rate, scene);
         let mut jobs = Vec::with_capacity(seeds.len());
         for &seed in seeds {
-            let params = JobParams {
+            let mut params = JobParams {
                 model: scene.model.clone(),
                 protocol: scene.protocol.clone(),
                 particles: scene.particles,
                 strain_per_step: strain,
                 seed,
             };
+            let given_density = params.protocol.initial_density;
+            match crate::structure_io::load(&mut params) {
+                Ok(None) => {}
+                Ok(Some(loaded)) => {
+                    let file = match &params.protocol.initial_structure {
+                        crate::engine::params::InitialStructure::File(f) => f.path.clone(),
+                        _ => unreachable!("load reads files only"),
+                    };
+                    if loaded.overlapping_pairs > 0 {
+                        notes.push(format!(
+                            "{file}: {} overlapping pair(s), the deepest by {:.2e} d (the limit is {} d)",
+                            loaded.overlapping_pairs,
+                            loaded.max_overlap_d,
+                            crate::structure_io::MAX_INITIAL_OVERLAP_D
+                        ));
+                    }
+                    let rho = params.protocol.initial_density;
+                    if (rho - given_density).abs() > 1e-6 * given_density {
+                        notes.push(format!(
+                            "{file}: its cell gives the initial density {rho:.6}; protocol.initial_density ({given_density}) is not used"
+                        ));
+                    }
+                }
+                Err(e) => {
+                    return Err(SpecError::Invalid {
+                        file: self.file.clone(),
+                        path: "protocol.initial_structure.file".into(),
+                        message: e.to_string(),
+                    })
+                }
+            }
             let plan = PhasePlan::of(&params).map_err(|e| SpecError::Invalid {
                 file: self.file.clone(),
                 path: format!("rates[{k}]"),
@@ -123,6 +190,15 @@ impl Campaign {
                     format!("variant {:?}: {e}", variant.label)
                 },
             })?;
+            let p = &params.protocol;
+            self.spec
+                .snapshots
+                .validate("snapshots", p.initial_density, p.target_density)
+                .map_err(|e| SpecError::Invalid {
+                    file: self.file.clone(),
+                    path: e.path.clone(),
+                    message: format!("must be {}, got {}", e.expected, e.found),
+                })?;
             let total_steps = plan.total_steps();
             jobs.push(Job {
                 id: job_id(&params),
@@ -132,6 +208,7 @@ impl Campaign {
                 total_steps,
                 cost: total_steps as f64 * params.particles as f64,
                 params,
+                snapshots: self.spec.snapshots.clone(),
             });
         }
         Ok(jobs)

@@ -10,6 +10,7 @@ use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use super::axes::{self, Axes, Scene, Variant};
 use crate::analysis::observables::{Observable, Tolerance};
 use crate::engine::params::{JobParams, ModelParams, Protocol};
+use crate::engine::sim::SnapshotRequest;
 use crate::engine::units::Units;
 
 /// A campaign as written in a spec file.
@@ -41,6 +42,11 @@ pub struct SweepSpec {
     /// Defaults of `sweep compare` (not part of any job's identity).
     #[serde(default, skip_serializing_if = "CompareDefaults::is_empty")]
     pub compare: CompareDefaults,
+    /// Particle-level snapshots every job records (an output, not part of any
+    /// job's identity): `{"phase_ends": true, "densities": [0.8, 0.9],
+    /// "relaxation": {"first_ns": 0.01, "per_decade": 2}}`.
+    #[serde(default, skip_serializing_if = "SnapshotRequest::is_empty")]
+    pub snapshots: SnapshotRequest,
 }
 
 /// Per-campaign defaults of `sweep compare`; command-line options override them.

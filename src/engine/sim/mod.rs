@@ -4,9 +4,11 @@
 mod checkpoint;
 mod plan;
 mod probes;
+mod snapshots;
 
 pub use checkpoint::params_hash;
 pub use plan::PhasePlan;
+pub use snapshots::{LogTimes, SnapshotPoint, SnapshotRequest, MAX_SNAPSHOTS};
 
 use serde::{Deserialize, Serialize};
 
@@ -17,7 +19,7 @@ use super::lanes::Backend;
 use super::ledger::{Held, Ledger};
 use super::neighbor::{NeighborSearch, PairList};
 use super::observe::{BlockAccumulator, Sample, StepObservables};
-use super::params::JobParams;
+use super::params::{InitialStructure, JobParams};
 use super::schedule::{self, Phase};
 use super::units::Units;
 use super::EngineError;
@@ -150,11 +152,20 @@ impl Simulation {
     /// the neighbour list and evaluate the initial forces.
     pub fn new(params: &JobParams) -> Result<Self, EngineError> {
         params.validate()?;
+        if let InitialStructure::File(f) = &params.protocol.initial_structure {
+            let Some(structure) = &f.loaded else {
+                return Err(EngineError::Structure(format!(
+                    "{}: the initial structure file was not read (structure_io::load reads it)",
+                    f.path
+                )));
+            };
+            return Self::start(params, Structure::clone(structure));
+        }
         let coefficients = Coefficients::new(&params.model);
         let side = schedule::side_for_density(params.particles, params.protocol.initial_density);
         let bond_distance = 1.0 - coefficients.equilibrium_overlap();
         let (x, y) = init::build(
-            params.protocol.initial_structure,
+            &params.protocol.initial_structure,
             params.particles,
             side,
             bond_distance,
@@ -308,6 +319,15 @@ impl Simulation {
     /// Steps of [`CHUNK_PARTICLE_STEPS`] particle-steps for this job, at least `min`.
     pub fn chunk_steps(&self, min: u64) -> u64 {
         (CHUNK_PARTICLE_STEPS / self.state.x.len().max(1) as u64).max(min)
+    }
+
+    /// The steps at which this job records the snapshots of `request`.
+    pub fn snapshot_points(&self, request: &SnapshotRequest) -> Vec<SnapshotPoint> {
+        request.points(
+            &self.plan,
+            self.state.x.len(),
+            self.dt * self.units.time_ns(),
+        )
     }
 
     /// Current area fraction.
