@@ -129,17 +129,9 @@ command -v python3 >/dev/null || die "python3 is needed (parameters, table, summ
 command -v cargo >/dev/null || die "cargo is needed to build sweep"
 
 # --- LAMMPS ---------------------------------------------------------------
-if ! command -v "$LMP" >/dev/null; then
-    say "== $LMP not found: installing Debian's lammps package"
-    SUDO=""
-    if [ "$(id -u)" -ne 0 ]; then
-        command -v sudo >/dev/null || die "not root and no sudo: install lammps (apt-get install lammps)"
-        SUDO=sudo
-    fi
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq lammps
-    command -v "$LMP" >/dev/null || die "lammps installed but no '$LMP' on PATH (dpkg -L lammps | grep bin)"
-fi
+# shellcheck source=lammps/lib.sh
+. "$DECKS/lib.sh"
+ensure_lammps "$LMP"
 
 PIN=()
 if command -v taskset >/dev/null && taskset -c "$CORE" true 2>/dev/null; then
@@ -168,29 +160,13 @@ cp "$TARGET_DIR/release/sweep" "$WORK/sweep"
 SWEEP="$WORK/sweep"
 
 # --- parameters (SI) --------------------------------------------------------
-python3 - "$STEPS" > "$WORK/params.sh" <<'EOF'
-import math, sys
-steps = int(sys.argv[1])
-d, E, nu, rho_m, mu = 10e-9, 382e9, 0.25, 3990.0, 0.5
-m = math.pi / 6 * rho_m * d**3
-T = math.sqrt(m / (E * d))
-dt_factor = 0.04
-dt = dt_factor * T
-eps = -math.expm1(math.log(0.5 / 0.8) / (2 * steps))  # 1 - (0.5/0.8)^(1/(2 steps))
-trate = math.log1p(-eps) / dt                          # L = L0 exp(trate t) = L0 (1-eps)^n
-kt = 4 * E / ((2 - nu) * (1 + nu))                     # c_m E: sweep's Mindlin stiffness / a
-p = dict(D=d, E=E, NU=nu, MU=mu, MASS=m, T_UNIT=T, DT_FACTOR=dt_factor, DT=dt, EPS=eps,
-         TRATE=trate, KT=kt, SKIN=0.2 * d, A_H=15.2e-20, DELTA0=0.4e-9, S_C=0.5,
-         RATE=2 * eps / dt, SIDE_RATIO=math.sqrt(0.5 / 0.8))
-for k, v in p.items():
-    print(f"{k}={v!r}")
-EOF
+python3 "$DECKS/params.py" --steps "$STEPS" --from 0.5 --to 0.8 > "$WORK/params.sh"
 # shellcheck disable=SC1091
 . "$WORK/params.sh"
 
 printf '== scene: N = %s, seed %s, %s steps of dt = %.6g s (%s T, T = %.6g s), eps = %.10g per step\n' "$N" "$SEED" "$STEPS" "$DT" "$DT_FACTOR" "$T_UNIT" "$EPS"
 printf '   strain rate 2 eps/dt = %.6g 1/s; fix deform trate = ln(1-eps)/dt = %.10g 1/s; final side = %.10g x initial\n' "$RATE" "$TRATE" "$SIDE_RATIO"
-LMP_VERSION=$("$LMP" -h 2>/dev/null | sed -n 's/^Large-scale Atomic\/Molecular Massively Parallel Simulator - //p' | head -1 || true)
+LMP_VERSION=$(lammps_version "$LMP")
 printf '   m = %.8g kg, Mindlin k_t = c_m E = %.8g Pa, skin = %.3g m, Hamaker table %s points\n' "$MASS" "$KT" "$SKIN" "$NTABLE"
 say "   LAMMPS: $(command -v "$LMP") ($LMP_VERSION), sweep: $(cd "$ROOT" && git rev-parse --short HEAD 2>/dev/null || echo '?') + working tree"
 
@@ -199,7 +175,7 @@ say "   LAMMPS: $(command -v "$LMP") ($LMP_VERSION), sweep: $(cd "$ROOT" && git 
 "$SWEEP" structure --seed "$SEED" --particles "$N" --density 0.5 --c-h 0 --out "$WORK/deck2.data" >/dev/null
 python3 "$DECKS/hamaker_table.py" "$WORK/hamaker.table" "$NTABLE" "$A_H" "$D" "$DELTA0" "$S_C" 0.8 HAMAKER >/dev/null
 
-LVARS=(-var dt "$DT" -var m "$MASS" -var d "$D" -var E "$E" -var nu "$NU" -var kt "$KT"
+LVARS=(-var decks "$DECKS" -var dt "$DT" -var m "$MASS" -var d "$D" -var E "$E" -var nu "$NU" -var kt "$KT"
        -var mu "$MU" -var ntable "$NTABLE" -var table "$WORK/hamaker.table")
 
 # --- two-particle check of the LAMMPS pair styles against the closed forms -----
