@@ -59,9 +59,11 @@
 #   of the per-seed differences.
 # A LAMMPS trap found on the way: compute contact/atom evaluated after fix
 # deform's remap (thermo, or an output fix defined after fix deform) sees the
-# owned atoms remapped but their ghost images not, and loses ~1/40 of the
-# contacts across the periodic boundary; in.cross-check records before the remap
-# (scripts/lammps/compress-deform.lmp).
+# owned atoms remapped but their ghost images not (off by ~eps L = 4e-3 nm), so
+# it misjudges contacts across the periodic boundary whose overlap is smaller:
+# k = 1.950 instead of 1.998 after the first step (24 of the tree's 999
+# contacts, 28 of them across the boundary), +-0.002 at 0.7-0.9 (seed 1).
+# in.cross-check records before the remap (scripts/lammps/compress-deform.lmp).
 #
 # Run time (2 shared cores, one run at a time; SEEDS=8 N=1000 both law sets):
 # see docs/cross-check-lammps.md: about 6 s per LAMMPS run, 1-2 s per sweep run.
