@@ -65,8 +65,9 @@
 # contacts, 28 of them across the boundary), +-0.002 at 0.7-0.9 (seed 1).
 # in.cross-check records before the remap (scripts/lammps/compress-deform.lmp).
 #
-# Run time (2 shared cores, one run at a time; SEEDS=8 N=1000 both law sets):
-# see docs/cross-check-lammps.md: about 6 s per LAMMPS run, 1-2 s per sweep run.
+# Run time (2 cores shared with other work, one run at a time, N = 1000): per
+# seed LAMMPS 6-7 s elastic, 10-19 s vdw; sweep 1.4 s and 2-3 s. SEEDS=8 both
+# law sets: 2 min 48 s; SEEDS=32: about 12 min (docs/cross-check-lammps.md).
 #
 # Needs: python3, lmp (apt-get install lammps), sweep (or cargo to build it).
 set -euo pipefail
