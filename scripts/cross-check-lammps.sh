@@ -26,8 +26,9 @@
 # (sweep's default c_H = 1.5, modified Hertz, has no LAMMPS counterpart.)
 #
 # Protocol, identical in both: sweep structure writes the seed's tree at density
-# 0.5 as a LAMMPS data file (exact doubles), so both start from the same
-# positions, at rest. No relaxation (sweep --pre-relax-ns 0 --post-relax-ns 0).
+# 0.5 as a LAMMPS data file, which both engines read (LAMMPS read_data, sweep
+# simulate --init: the positions sweep grows for the seed, bit for bit), so
+# both start from the same positions, at rest. No relaxation (sweep --pre-relax-ns 0 --post-relax-ns 0).
 # Compression: the side shrinks by eps = 1e-5 per step, L_n = L0 (1-eps)^n, all
 # positions rescaled affinely (sweep: src/engine/schedule.rs, MODEL.md §3; v =
 # 2 eps/dt = 6.76e8 1/s), from 0.5 to 0.95: 32,093 steps (sweep shortens the last
@@ -151,7 +152,7 @@ for law in $LAWS; do
             "${LVARS[@]}" -var data "$data" -var pair "$pair" -var out "$WORK/lammps-$law-s$seed.out" \
             || die "LAMMPS failed: $WORK/lammps-$law-s$seed.log (OUT=dir keeps it)"
         t1=$(now)
-        "$SWEEP" simulate --strain-per-step "$EPS" --particles "$N" --seed "$seed" \
+        "$SWEEP" simulate --init "$data" --strain-per-step "$EPS" --particles "$N" --seed "$seed" \
             --pre-relax-ns 0 --post-relax-ns 0 --target-density "$RHO1" --dt-factor "$DT_FACTOR" \
             --c-h 0 --no-viscous --no-bonds "${sflags[@]}" --out "$WORK/sweep-$law-s$seed.csv" \
             > "$WORK/sweep-$law-s$seed.txt" 2>&1 || die "sweep failed: $(tail -3 "$WORK/sweep-$law-s$seed.txt")"
