@@ -21,7 +21,7 @@ pub mod units;
 pub use observe::Sample;
 pub use params::{JobParams, ModelParams, ParamError, Protocol};
 pub use schedule::Phase;
-pub use sim::{PhasePlan, RunStatus, Simulation, State, Structure};
+pub use sim::{PairForce, PhasePlan, RunStatus, Simulation, State, Structure};
 
 /// Version of the engine's results: bump it whenever a change makes the same
 /// parameters give different trajectories, so that stored jobs are not mixed up.

@@ -2,10 +2,12 @@
 //! compression, the phases, sampling, instability checks and checkpoints.
 
 mod checkpoint;
+mod contacts;
 mod plan;
 mod probes;
 
 pub use checkpoint::params_hash;
+pub use contacts::PairForce;
 pub use plan::PhasePlan;
 
 use serde::{Deserialize, Serialize};
