@@ -13,6 +13,7 @@ mod coordination;
 mod delta_p;
 mod densification;
 mod dynamic;
+pub mod packing;
 mod pareto;
 mod pressure_time;
 mod relaxation;
