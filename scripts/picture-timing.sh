@@ -1,21 +1,28 @@
 #!/usr/bin/env bash
 # Time `sweep snapshot` drawing a job's packing (issue 17): the median wall
-# time of RUNS runs of the PNG, of the SVG, and of the same command writing
-# only the contacts (restore and snapshot, without a picture), and the sizes
-# of the files. Usage: scripts/picture-timing.sh DB RATE SEED [RUNS]
+# time of RUNS runs of the same command writing only the contacts (restore
+# and snapshot, no picture), the PNG and the SVG, interleaved so that the
+# machine's load weighs on all three alike, and the sizes of the files.
+# Usage: scripts/picture-timing.sh DB RATE SEED [RUNS]
 set -euo pipefail
-db=$1 rate=$2 seed=$3 runs=${4:-7}
+db=$1 rate=$2 seed=$3 runs=${4:-15}
 sweep=${SWEEP:-target/release/sweep}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-median() { sort -g | awk '{v[NR]=$1} END {print v[int((NR+1)/2)]}'; }
-time_of() {
-  for _ in $(seq "$runs"); do
-    start=$(date +%s.%N)
-    "$sweep" snapshot --db "$db" --rate "$rate" --seed "$seed" "$@" 2>/dev/null
-    python3 -c "import sys; print(f\"{float(sys.argv[1]) - float(sys.argv[2]):.3f}\")" "$(date +%s.%N)" "$start"
-  done | median
-}
-echo "restore + snapshot only: $(time_of --contacts "$out/c.csv") s (median of $runs)"
-echo "png: $(time_of --png "$out/p.png") s, $(stat -c %s "$out/p.png") bytes"
-echo "svg: $(time_of --svg "$out/p.svg") s, $(stat -c %s "$out/p.svg") bytes"
+for _ in $(seq "$runs"); do
+  for kind in none png svg; do
+    case $kind in
+      none) extra=(--contacts /dev/null) ;;
+      png) extra=(--png "$out/p.png") ;;
+      svg) extra=(--svg "$out/p.svg") ;;
+    esac
+    start=$(date +%s%N)
+    "$sweep" snapshot --db "$db" --rate "$rate" --seed "$seed" "${extra[@]}" 2>/dev/null
+    echo "$kind $(( ($(date +%s%N) - start) / 1000 ))"
+  done
+done > "$out/times"
+median() { grep "^$1 " "$out/times" | awk '{print $2}' | sort -n | awk '{v[NR]=$1} END {print v[int((NR+1)/2)]}'; }
+none=$(median none) png=$(median png) svg=$(median svg)
+echo "median of $runs runs: restore + snapshot $((none / 1000)) ms"
+echo "png: $((png / 1000)) ms, drawing and encoding $(((png - none) / 1000)) ms, $(stat -c %s "$out/p.png") bytes"
+echo "svg: $((svg / 1000)) ms, drawing and writing $(((svg - none) / 1000)) ms, $(stat -c %s "$out/p.svg") bytes"
