@@ -292,6 +292,35 @@ fn a_job_records_its_snapshots_at_phase_ends_densities_and_relaxation_times() {
     assert_eq!(by_index, xyz);
     let (all, _) = succeeds(&["snapshot", "--db", db_s, "--job", &id, "--point", "all"]);
     assert_eq!(all.lines().filter(|l| *l == "120").count(), 12);
+    // Every recorded snapshot as a frame of a GIF, and one as a PNG.
+    let gif = dir.path().join("job.gif");
+    let (_, err) = succeeds(&[
+        "snapshot",
+        "--db",
+        db_s,
+        "--job",
+        &id,
+        "--gif",
+        gif.to_str().unwrap(),
+        "--size",
+        "300",
+    ]);
+    assert!(err.contains("12 frame(s) to"), "{err}");
+    let mut decoder = gif::DecodeOptions::new()
+        .read_info(std::fs::File::open(&gif).unwrap())
+        .unwrap();
+    let mut frames = 0;
+    while decoder.read_next_frame().unwrap().is_some() {
+        frames += 1;
+    }
+    assert_eq!(frames, 12);
+    let e = fails(&[
+        "snapshot", "--db", db_s, "--job", &id, "--point", "all", "--png", "x.png",
+    ]);
+    assert!(
+        e.contains("--png draws one state, --point all gives 12 frames"),
+        "{e}"
+    );
     // A point that does not exist names the ones that do.
     let e = fails(&[
         "snapshot", "--db", db_s, "--job", &id, "--point", "rho=0.85",

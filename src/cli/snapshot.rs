@@ -1,6 +1,7 @@
-//! `sweep snapshot`: a job's state as a LAMMPS dump, extended XYZ or CSV: at
-//! its last checkpoint (its final state once it is done), or at the
-//! snapshots it recorded (`--list`, `--point`).
+//! `sweep snapshot`: a job's state as a LAMMPS dump, extended XYZ or CSV, its
+//! contacts as CSV, and pictures of the packing (PNG, SVG; a GIF of several
+//! frames): at its last checkpoint (its final state once it is done), or at
+//! the snapshots it recorded (`--list`, `--point`).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -9,6 +10,7 @@ use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 
 use crate::engine::{JobParams, Simulation};
+use crate::plot::packing::{self, ColourBy, PictureOptions};
 use crate::snapshot::Snapshot;
 use crate::store::lookup::JobRef;
 use crate::store::snapshots::SnapshotInfo;
@@ -22,6 +24,30 @@ pub enum SnapshotFormat {
     Xyz,
     /// CSV, units in the column names.
     Csv,
+}
+
+/// What the disks of a picture are coloured by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ColourArg {
+    /// Each particle's contact pressure (its share of the contacts' virial), MPa.
+    Pressure,
+    /// Touching and bonded contacts per particle.
+    Coordination,
+    /// |v|, m/s.
+    Speed,
+    /// One grey.
+    None,
+}
+
+impl From<ColourArg> for ColourBy {
+    fn from(c: ColourArg) -> Self {
+        match c {
+            ColourArg::Pressure => ColourBy::Pressure,
+            ColourArg::Coordination => ColourBy::Coordination,
+            ColourArg::Speed => ColourBy::Speed,
+            ColourArg::None => ColourBy::None,
+        }
+    }
 }
 
 #[derive(Debug, Args)]
@@ -52,9 +78,38 @@ pub struct SnapshotArgs {
     pub point: String,
     #[arg(long, value_enum, default_value_t = SnapshotFormat::Xyz)]
     pub format: SnapshotFormat,
-    /// Output file (default `-`: standard output).
-    #[arg(long, default_value = "-", allow_hyphen_values = true)]
-    pub out: PathBuf,
+    /// Output file of the particles (`-`: standard output, the default
+    /// unless only pictures or contacts are asked for).
+    #[arg(long, allow_hyphen_values = true)]
+    pub out: Option<PathBuf>,
+    /// The contacts as CSV (touching and bonded pairs: forces, overlap, bond).
+    #[arg(long, value_name = "FILE")]
+    pub contacts: Option<PathBuf>,
+    /// A picture of the packing in the periodic cell, PNG.
+    #[arg(long, value_name = "FILE")]
+    pub png: Option<PathBuf>,
+    /// The same picture as SVG.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// An animation of the job's recorded snapshots (those --point chooses;
+    /// all of them by default), one frame each.
+    #[arg(long, value_name = "FILE")]
+    pub gif: Option<PathBuf>,
+    /// Time each frame of the GIF is shown, ms.
+    #[arg(long, value_name = "MS", default_value_t = 500, requires = "gif")]
+    pub frame_ms: u32,
+    /// What the disks are coloured by.
+    #[arg(long, visible_alias = "color-by", value_enum, default_value_t = ColourArg::Pressure)]
+    pub colour_by: ColourArg,
+    /// No force chains (lines between the centres of touching pairs).
+    #[arg(long)]
+    pub no_chains: bool,
+    /// No marks on bonded pairs.
+    #[arg(long)]
+    pub no_bonds: bool,
+    /// Width of a picture, pixels (the height follows from the layout).
+    #[arg(long, value_name = "PX", default_value_t = 1000, value_parser = clap::value_parser!(u32).range(64..=20000))]
+    pub size: u32,
 }
 
 fn describe(j: &JobRef) -> String {
@@ -192,9 +247,14 @@ pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
         Simulation::restore(&params, bytes)
             .map_err(|e| anyhow::anyhow!("{}: job {}: {e}", db.display(), job.id))
     };
-    // (snapshot, what it is) per frame.
+    // (snapshot, what it is) per frame. A GIF animates the recorded
+    // snapshots: all of them unless --point says which.
+    let point = match (&args.gif, args.point.as_str()) {
+        (Some(_), "last") => "all",
+        (_, p) => p,
+    };
     let mut frames = Vec::new();
-    if args.point == "last" {
+    if point == "last" {
         let Some((step, phase, bytes)) = store.checkpoint_with_phase(&job.id)? else {
             bail!(
                 "{}: job {} has no checkpoint yet (it has not run): nothing to export",
@@ -208,7 +268,7 @@ pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
             format!("step {step} ({phase}), the last checkpoint"),
         ));
     } else {
-        for SnapshotInfo { meta: info, .. } in select_points(&db, &job, &recorded, &args.point)? {
+        for SnapshotInfo { meta: info, .. } in select_points(&db, &job, &recorded, point)? {
             let bytes = store.snapshot_state(&job.id, info.step)?.with_context(|| {
                 format!(
                     "{}: job {}: snapshot at step {}",
@@ -227,32 +287,88 @@ pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
             ));
         }
     }
-    if frames.len() > 1 && args.format == SnapshotFormat::Csv {
+    let several = frames.len() > 1;
+    if several && args.format == SnapshotFormat::Csv && args.gif.is_none() {
         bail!(
-            "--point {}: {} frames do not fit one CSV table; use --format xyz or dump (one file, a frame each), or one --point at a time",
-            args.point,
+            "--point {point}: {} frames do not fit one CSV table; use --format xyz or dump (one file, a frame each), or one --point at a time",
             frames.len()
         );
     }
-    let mut w = super::output(&args.out)?;
-    for (snapshot, _) in &frames {
-        match args.format {
-            SnapshotFormat::Dump => snapshot.write_lammps_dump(&mut w)?,
-            SnapshotFormat::Xyz => snapshot.write_extended_xyz(&mut w)?,
-            SnapshotFormat::Csv => snapshot.write_csv(&mut w)?,
+    for (option, given) in [
+        ("--contacts", &args.contacts),
+        ("--png", &args.png),
+        ("--svg", &args.svg),
+    ] {
+        if several && given.is_some() {
+            bail!(
+                "{option} draws one state, --point {point} gives {} frames: choose one --point (or --gif for all)",
+                frames.len()
+            );
         }
     }
-    w.flush()?;
-    let to = if args.out.as_os_str() == "-" {
+    let mut written = Vec::new();
+    let extras =
+        args.png.is_some() || args.svg.is_some() || args.contacts.is_some() || args.gif.is_some();
+    let out = match (&args.out, extras) {
+        (Some(out), _) => Some(out.clone()),
+        (None, false) => Some(PathBuf::from("-")),
+        (None, true) => None,
+    };
+    if let Some(out) = &out {
+        let mut w = super::output(out)?;
+        for (snapshot, _) in &frames {
+            match args.format {
+                SnapshotFormat::Dump => snapshot.write_lammps_dump(&mut w)?,
+                SnapshotFormat::Xyz => snapshot.write_extended_xyz(&mut w)?,
+                SnapshotFormat::Csv => snapshot.write_csv(&mut w)?,
+            }
+        }
+        w.flush()?;
+        if out.as_os_str() != "-" {
+            written.push(out.display().to_string());
+        }
+    }
+    let (first, _) = &frames[0];
+    if let Some(path) = &args.contacts {
+        let mut w = super::output(path)?;
+        first.write_contacts_csv(&mut w)?;
+        w.flush()?;
+        written.push(format!("contacts to {}", path.display()));
+    }
+    let options = PictureOptions {
+        colour_by: args.colour_by.into(),
+        force_chains: !args.no_chains,
+        bonds: !args.no_bonds,
+        size_px: args.size,
+    };
+    if let Some(path) = &args.png {
+        packing::render_png(first, &options, path)?;
+        written.push(path.display().to_string());
+    }
+    if let Some(path) = &args.svg {
+        packing::render_svg(first, &options, path)?;
+        written.push(path.display().to_string());
+    }
+    if let Some(path) = &args.gif {
+        let snapshots: Vec<Snapshot> = frames.iter().map(|(s, _)| s.clone()).collect();
+        packing::render_gif(&snapshots, &options, args.frame_ms, path)?;
+        written.push(format!(
+            "{} frame(s) to {}",
+            snapshots.len(),
+            path.display()
+        ));
+    }
+    let to = if written.is_empty() {
         String::new()
     } else {
-        format!(", to {}", args.out.display())
+        format!(", to {}", written.join(", "))
     };
     match frames.as_slice() {
         [(snapshot, what)] => errln!(
-            "job {}: {} particles at {what}{to}",
+            "job {}: {} particles, {} contacts at {what}{to}",
             describe(&job),
-            snapshot.particles.len()
+            snapshot.particles.len(),
+            snapshot.contacts.len()
         ),
         _ => errln!("job {}: {} frames{to}", describe(&job), frames.len()),
     }

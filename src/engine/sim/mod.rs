@@ -2,11 +2,13 @@
 //! compression, the phases, sampling, instability checks and checkpoints.
 
 mod checkpoint;
+mod contacts;
 mod plan;
 mod probes;
 mod snapshots;
 
 pub use checkpoint::params_hash;
+pub use contacts::PairForce;
 pub use plan::PhasePlan;
 pub use snapshots::{LogTimes, SnapshotPoint, SnapshotRequest, MAX_SNAPSHOTS};
 
