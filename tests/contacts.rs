@@ -1,7 +1,9 @@
 //! The per-pair forces of `Simulation::pair_forces` (issue 17): summed over
 //! each particle's pairs they give the total force of the last evaluation,
-//! to 1e-9 of Σ |f| on the particle, at every phase of a compression and at
-//! the step that ends it (sliding contacts and bonds included; the ends of a
+//! to 1e-12 of Σ |f| on the particle (the sums' order differs: 1e-16 is
+//! seen), at every phase of a compression and at the step that ends it
+//! (sliding contacts and bonds included; without the kernel's own test of
+//! which pairs slid, 1e-4 is seen with dashpots on; the ends of a
 //! bond that broke in the last step excepted, see `engine/sim/contacts.rs`),
 //! each pair keeps Newton's third law bit for bit, and asking changes
 //! nothing in the state.
@@ -76,8 +78,8 @@ fn broken_between(
 /// Check the pair forces of `sim`, whose last step broke the bonds `broke`
 /// (a bond that broke counted its tension in that step's force, but is
 /// stored broken: the ends of those pairs are left out of the sum).
-/// Returns the contacts sliding in the last step.
-fn check(sim: &Simulation, broke: &BTreeSet<(u32, u32)>) -> f64 {
+/// Returns the contacts sliding in the last step and the residual.
+fn check(sim: &Simulation, broke: &BTreeSet<(u32, u32)>) -> (f64, f64) {
     let before = sim.state_hash();
     let pairs = sim.pair_forces();
     assert_eq!(sim.state_hash(), before, "pair_forces changed the state");
@@ -96,12 +98,12 @@ fn check(sim: &Simulation, broke: &BTreeSet<(u32, u32)>) -> f64 {
     }
     let worst = worst_relative_residual(sim, &pairs, broke);
     assert!(
-        worst <= 1e-9,
+        worst <= 1e-12,
         "step {} ({:?}): Σ pair forces differs from the total force by {worst:e} of Σ|f|",
         sim.state().step,
         sim.phase()
     );
-    sim.last_observables().sliding
+    (sim.last_observables().sliding, worst)
 }
 
 /// Check the pair forces at the first state, every 131 steps and at the
@@ -110,7 +112,7 @@ fn check(sim: &Simulation, broke: &BTreeSet<(u32, u32)>) -> f64 {
 fn check_job(job: JobParams) -> (usize, f64) {
     let mut sim = Simulation::new(&job).unwrap();
     let mut samples = Vec::new();
-    let mut sliding = check(&sim, &BTreeSet::new());
+    let (mut sliding, mut worst) = check(&sim, &BTreeSet::new());
     let mut checks = 1;
     while !sim.is_done() {
         let left = sim.plan().steps(sim.phase()) - sim.state().phase_step;
@@ -121,10 +123,12 @@ fn check_job(job: JobParams) -> (usize, f64) {
         let before = bond_states(&sim);
         sim.run(1, &mut samples).unwrap();
         let broke = broken_between(&before, &bond_states(&sim));
-        sliding += check(&sim, &broke);
+        let (s, w) = check(&sim, &broke);
+        (sliding, worst) = (sliding + s, worst.max(w));
         checks += 1;
     }
     assert!(checks > 20, "{checks} checks");
+    eprintln!("{checks} checks, largest residual {worst:e} of Σ|f|, {sliding} sliding contacts");
     (checks, sliding)
 }
 
