@@ -333,28 +333,46 @@ fn content(line: &str) -> &str {
     line.split('#').next().unwrap_or("").trim()
 }
 
-fn parse_lammps(text: &str, job: &JobParams, err: ErrFn) -> Result<Parsed, ImportError> {
-    let units = Units::of(&job.model.material);
-    let m = Scale::new(units.length_m, 1.0);
-    let number = |line: usize, token: &str, what: &str| {
-        token
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| err(line, format!("{what}: expected a number, got {token:?}")))
-    };
-    // A length in m, in units of d.
-    let length = |line: usize, token: &str, what: &str| {
-        m.read(token)
-            .ok_or_else(|| err(line, format!("{what}: expected a number, got {token:?}")))
-    };
-    let lines: Vec<&str> = text.lines().collect();
+/// A number column.
+fn number(err: ErrFn, line: usize, token: &str, what: &str) -> Result<f64, ImportError> {
+    token
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| err(line, format!("{what}: expected a number, got {token:?}")))
+}
+
+/// A length column in m, in units of d.
+fn length(m: &Scale, err: ErrFn, line: usize, token: &str, what: &str) -> Result<f64, ImportError> {
+    m.read(token)
+        .ok_or_else(|| err(line, format!("{what}: expected a number, got {token:?}")))
+}
+
+/// A LAMMPS data file's header: the atom count and the square cell.
+struct LammpsHeader {
+    atoms: usize,
+    xlo: f64,
+    ylo: f64,
+    side: f64,
+    /// The index of the first line after the header.
+    end: usize,
+}
+
+fn starts_with_keyword(line: &str) -> bool {
+    content(line)
+        .chars()
+        .next()
+        .is_some_and(|ch| ch.is_ascii_alphabetic())
+}
+
+fn parse_lammps_header(lines: &[&str], m: &Scale, err: ErrFn) -> Result<LammpsHeader, ImportError> {
+    let number = |line, token, what| number(err, line, token, what);
+    let length = |line, token, what: &str| length(m, err, line, token, what);
     let mut atoms: Option<usize> = None;
     let mut box_x: Option<(f64, f64, usize)> = None;
     let mut box_y: Option<(f64, f64, usize)> = None;
     let mut box_z: Option<(f64, f64)> = None;
     let mut k = 1; // the first line is the title
-                   // The header: counts and box, up to the first section.
     while k < lines.len() {
         let c = content(lines[k]);
         let words: Vec<&str> = c.split_whitespace().collect();
@@ -395,14 +413,7 @@ fn parse_lammps(text: &str, job: &JobParams, err: ErrFn) -> Result<Parsed, Impor
             [_, _, _, "xy", "xz", "yz"] => {
                 return Err(err(k + 1, "a triclinic box: sweep's cell is square".into()))
             }
-            [section, ..]
-                if section
-                    .chars()
-                    .next()
-                    .is_some_and(|ch| ch.is_ascii_alphabetic()) =>
-            {
-                break
-            }
+            _ if starts_with_keyword(lines[k]) => break,
             _ => {
                 return Err(err(
                     k + 1,
@@ -412,7 +423,7 @@ fn parse_lammps(text: &str, job: &JobParams, err: ErrFn) -> Result<Parsed, Impor
         }
         k += 1;
     }
-    let n = atoms.ok_or_else(|| err(0, "no \"N atoms\" line in the header".into()))?;
+    let atoms = atoms.ok_or_else(|| err(0, "no \"N atoms\" line in the header".into()))?;
     let (xlo, xhi, xline) =
         box_x.ok_or_else(|| err(0, "no \"xlo xhi\" line in the header".into()))?;
     let (ylo, yhi, _) = box_y.ok_or_else(|| err(0, "no \"ylo yhi\" line in the header".into()))?;
@@ -434,101 +445,126 @@ fn parse_lammps(text: &str, job: &JobParams, err: ErrFn) -> Result<Parsed, Impor
             ));
         }
     }
-    let side = xside;
-    let mut x = vec![f64::NAN; n];
-    let mut y = vec![f64::NAN; n];
-    let mut at = vec![0usize; n];
+    Ok(LammpsHeader {
+        atoms,
+        xlo,
+        ylo,
+        side: xside,
+        end: k,
+    })
+}
+
+/// The Atoms section (`lines[start..end]`, 0-based indices) into `out`.
+fn parse_lammps_atoms(
+    lines: &[&str],
+    (start, end): (usize, usize),
+    h: &LammpsHeader,
+    job: &JobParams,
+    (m, err): (&Scale, ErrFn),
+    out: &mut Parsed,
+) -> Result<usize, ImportError> {
+    let number = |line, token, what| number(err, line, token, what);
+    let length = |line, token, what: &str| length(m, err, line, token, what);
+    let (n, side) = (h.atoms, h.side);
+    let mut count = 0;
+    for (l, raw) in lines.iter().enumerate().take(end).skip(start) {
+        let line = l + 1;
+        let words: Vec<&str> = content(raw).split_whitespace().collect();
+        if words.is_empty() {
+            continue;
+        }
+        if !(words.len() == 7 || words.len() == 10) {
+            return Err(err(line, format!("{} columns; atom_style sphere has 7 (id type diameter density x y z) or 10 (with image flags)", words.len())));
+        }
+        let id: usize = words[0].parse().map_err(|_| {
+            err(
+                line,
+                format!("atom id: expected a whole number, got {:?}", words[0]),
+            )
+        })?;
+        if id == 0 || id > n {
+            return Err(err(
+                line,
+                format!("atom id {id}: expected 1 to {n} (the header's atom count)"),
+            ));
+        }
+        if out.lines[id - 1] != 0 {
+            return Err(err(
+                line,
+                format!("atom id {id} again (first on line {})", out.lines[id - 1]),
+            ));
+        }
+        let diameter = number(line, words[2], "diameter")?;
+        let density = number(line, words[3], "density")?;
+        check_material(job, line, diameter, Some(density), err)?;
+        let px = length(line, words[4], "x")?;
+        let py = length(line, words[5], "y")?;
+        let pz = number(line, words[6], "z")?;
+        if pz != 0.0 {
+            return Err(err(
+                line,
+                format!("z = {pz:e} m: sweep's particles lie in the plane z = 0"),
+            ));
+        }
+        let (ix, iy) = if words.len() == 10 {
+            let flag = |t: &str| {
+                t.parse::<i64>().map_err(|_| {
+                    err(
+                        line,
+                        format!("image flag: expected a whole number, got {t:?}"),
+                    )
+                })
+            };
+            (flag(words[7])?, flag(words[8])?)
+        } else {
+            (0, 0)
+        };
+        out.x[id - 1] = px - h.xlo + ix as f64 * side;
+        out.y[id - 1] = py - h.ylo + iy as f64 * side;
+        out.lines[id - 1] = line;
+        count += 1;
+    }
+    Ok(count)
+}
+
+fn parse_lammps(text: &str, job: &JobParams, err: ErrFn) -> Result<Parsed, ImportError> {
+    let units = Units::of(&job.model.material);
+    let m = Scale::new(units.length_m, 1.0);
+    let lines: Vec<&str> = text.lines().collect();
+    let h = parse_lammps_header(&lines, &m, err)?;
+    let n = h.atoms;
+    let mut out = Parsed {
+        x: vec![f64::NAN; n],
+        y: vec![f64::NAN; n],
+        side: h.side,
+        lines: vec![0; n],
+    };
     let mut seen_atoms = false;
+    let mut k = h.end;
     while k < lines.len() {
-        let c = content(lines[k]);
-        if c.is_empty() {
+        let section = content(lines[k]);
+        if section.is_empty() {
             k += 1;
             continue;
         }
         let header = k + 1;
-        let section = c;
         let style = lines[k].split('#').nth(1).map(str::trim);
+        // The section's lines: after the blank lines, up to the next keyword.
         k += 1;
-        // The section's lines: after one blank line, up to the next blank line
-        // followed by a keyword (or the end).
         while k < lines.len() && content(lines[k]).is_empty() {
             k += 1;
         }
         let start = k;
-        while k < lines.len()
-            && !(content(lines[k])
-                .chars()
-                .next()
-                .is_some_and(|ch| ch.is_ascii_alphabetic()))
-        {
+        while k < lines.len() && !starts_with_keyword(lines[k]) {
             k += 1;
         }
         match section {
             "Atoms" => {
-                if let Some(s) = style {
-                    if s != "sphere" {
-                        return Err(err(header, format!("Atoms # {s}: expected atom_style sphere (id type diameter density x y z)")));
-                    }
+                if let Some(s) = style.filter(|s| *s != "sphere") {
+                    return Err(err(header, format!("Atoms # {s}: expected atom_style sphere (id type diameter density x y z)")));
                 }
                 seen_atoms = true;
-                let mut count = 0;
-                for (l, raw) in lines.iter().enumerate().take(k).skip(start) {
-                    let line = l + 1;
-                    let words: Vec<&str> = content(raw).split_whitespace().collect();
-                    if words.is_empty() {
-                        continue;
-                    }
-                    if !(words.len() == 7 || words.len() == 10) {
-                        return Err(err(line, format!("{} columns; atom_style sphere has 7 (id type diameter density x y z) or 10 (with image flags)", words.len())));
-                    }
-                    let id: usize = words[0].parse().map_err(|_| {
-                        err(
-                            line,
-                            format!("atom id: expected a whole number, got {:?}", words[0]),
-                        )
-                    })?;
-                    if id == 0 || id > n {
-                        return Err(err(
-                            line,
-                            format!("atom id {id}: expected 1 to {n} (the header's atom count)"),
-                        ));
-                    }
-                    if at[id - 1] != 0 {
-                        return Err(err(
-                            line,
-                            format!("atom id {id} again (first on line {})", at[id - 1]),
-                        ));
-                    }
-                    let diameter = number(line, words[2], "diameter")?;
-                    let density = number(line, words[3], "density")?;
-                    check_material(job, line, diameter, Some(density), err)?;
-                    let px = length(line, words[4], "x")?;
-                    let py = length(line, words[5], "y")?;
-                    let pz = number(line, words[6], "z")?;
-                    if pz != 0.0 {
-                        return Err(err(
-                            line,
-                            format!("z = {pz:e} m: sweep's particles lie in the plane z = 0"),
-                        ));
-                    }
-                    let (ix, iy) = if words.len() == 10 {
-                        let flag = |t: &str| {
-                            t.parse::<i64>().map_err(|_| {
-                                err(
-                                    line,
-                                    format!("image flag: expected a whole number, got {t:?}"),
-                                )
-                            })
-                        };
-                        (flag(words[7])?, flag(words[8])?)
-                    } else {
-                        (0, 0)
-                    };
-                    x[id - 1] = px - xlo + ix as f64 * side;
-                    y[id - 1] = py - ylo + iy as f64 * side;
-                    at[id - 1] = line;
-                    count += 1;
-                }
+                let count = parse_lammps_atoms(&lines, (start, k), &h, job, (&m, err), &mut out)?;
                 if count != n {
                     return Err(err(
                         header,
@@ -545,12 +581,7 @@ fn parse_lammps(text: &str, job: &JobParams, err: ErrFn) -> Result<Parsed, Impor
     if !seen_atoms {
         return Err(err(0, "no Atoms section".into()));
     }
-    Ok(Parsed {
-        x,
-        y,
-        side,
-        lines: at,
-    })
+    Ok(out)
 }
 
 fn parse_csv(text: &str, job: &JobParams, err: ErrFn) -> Result<Parsed, ImportError> {

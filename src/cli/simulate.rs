@@ -442,6 +442,18 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         )
     })?;
 
+    print_summary(args, &job, &sim, &samples, &end_pressure, wall)
+}
+
+/// The summary of a finished job, on stdout.
+fn print_summary(
+    args: &SimulateArgs,
+    job: &JobParams,
+    sim: &Simulation,
+    samples: &[Sample],
+    end_pressure: &[(Phase, f64)],
+    wall: f64,
+) -> anyhow::Result<()> {
     let steps = sim.state().step;
     let per = wall * 1e9 / (steps as f64 * job.particles as f64);
     let last_of = |phase: Phase| samples.iter().rev().find(|s| s.phase == phase);

@@ -233,25 +233,18 @@ fn print_list(job: &JobRef, recorded: &[SnapshotInfo]) -> anyhow::Result<()> {
     Ok(())
 }
 
-pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
-    let db = super::resolve_db(&args.db)?;
-    let store = Store::open_read_only(&db)?;
-    let job = select_job(&store, &db, args)?;
-    let recorded = store.snapshots(&job.id)?;
-    if args.list {
-        return print_list(&job, &recorded);
-    }
-    let params: JobParams = serde_json::from_str(&job.params_json)
-        .with_context(|| format!("{}: job {}: params_json", db.display(), job.id))?;
+/// The frames `point` names: (snapshot, what it is).
+fn collect_frames(
+    store: &Store,
+    db: &Path,
+    job: &JobRef,
+    params: &JobParams,
+    recorded: &[SnapshotInfo],
+    point: &str,
+) -> anyhow::Result<Vec<(Snapshot, String)>> {
     let restore = |bytes: &[u8]| {
-        Simulation::restore(&params, bytes)
+        Simulation::restore(params, bytes)
             .map_err(|e| anyhow::anyhow!("{}: job {}: {e}", db.display(), job.id))
-    };
-    // (snapshot, what it is) per frame. A GIF animates the recorded
-    // snapshots: all of them unless --point says which.
-    let point = match (&args.gif, args.point.as_str()) {
-        (Some(_), "last") => "all",
-        (_, p) => p,
     };
     let mut frames = Vec::new();
     if point == "last" {
@@ -259,7 +252,7 @@ pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
             bail!(
                 "{}: job {} has no checkpoint yet (it has not run): nothing to export",
                 db.display(),
-                describe(&job)
+                describe(job)
             );
         };
         let sim = restore(&bytes)?;
@@ -268,7 +261,7 @@ pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
             format!("step {step} ({phase}), the last checkpoint"),
         ));
     } else {
-        for SnapshotInfo { meta: info, .. } in select_points(&db, &job, &recorded, point)? {
+        for SnapshotInfo { meta: info, .. } in select_points(db, job, recorded, point)? {
             let bytes = store.snapshot_state(&job.id, info.step)?.with_context(|| {
                 format!(
                     "{}: job {}: snapshot at step {}",
@@ -287,11 +280,16 @@ pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
             ));
         }
     }
-    let several = frames.len() > 1;
+    Ok(frames)
+}
+
+/// Refuse what several frames cannot give.
+fn check_frames(args: &SnapshotArgs, point: &str, frames: usize) -> anyhow::Result<()> {
+    let several = frames > 1;
     if several && args.format == SnapshotFormat::Csv && args.gif.is_none() {
         bail!(
             "--point {point}: {} frames do not fit one CSV table; use --format xyz or dump (one file, a frame each), or one --point at a time",
-            frames.len()
+            frames
         );
     }
     for (option, given) in [
@@ -302,10 +300,18 @@ pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
         if several && given.is_some() {
             bail!(
                 "{option} draws one state, --point {point} gives {} frames: choose one --point (or --gif for all)",
-                frames.len()
+                frames
             );
         }
     }
+    Ok(())
+}
+
+/// Write what the arguments ask for; returns what was written, for the summary.
+fn write_outputs(
+    args: &SnapshotArgs,
+    frames: &[(Snapshot, String)],
+) -> anyhow::Result<Vec<String>> {
     let mut written = Vec::new();
     let extras =
         args.png.is_some() || args.svg.is_some() || args.contacts.is_some() || args.gif.is_some();
@@ -316,7 +322,7 @@ pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
     };
     if let Some(out) = &out {
         let mut w = super::output(out)?;
-        for (snapshot, _) in &frames {
+        for (snapshot, _) in frames {
             match args.format {
                 SnapshotFormat::Dump => snapshot.write_lammps_dump(&mut w)?,
                 SnapshotFormat::Xyz => snapshot.write_extended_xyz(&mut w)?,
@@ -358,6 +364,28 @@ pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
             path.display()
         ));
     }
+    Ok(written)
+}
+
+pub fn run(args: &SnapshotArgs) -> anyhow::Result<()> {
+    let db = super::resolve_db(&args.db)?;
+    let store = Store::open_read_only(&db)?;
+    let job = select_job(&store, &db, args)?;
+    let recorded = store.snapshots(&job.id)?;
+    if args.list {
+        return print_list(&job, &recorded);
+    }
+    let params: JobParams = serde_json::from_str(&job.params_json)
+        .with_context(|| format!("{}: job {}: params_json", db.display(), job.id))?;
+    // A GIF animates the recorded snapshots: all of them unless --point
+    // says which.
+    let point = match (&args.gif, args.point.as_str()) {
+        (Some(_), "last") => "all",
+        (_, p) => p,
+    };
+    let frames = collect_frames(&store, &db, &job, &params, &recorded, point)?;
+    check_frames(args, point, frames.len())?;
+    let written = write_outputs(args, &frames)?;
     let to = if written.is_empty() {
         String::new()
     } else {
