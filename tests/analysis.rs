@@ -296,7 +296,7 @@ fn synthetic(seeds: usize, rates: &[(&str, f64)]) -> CampaignData {
                         .collect();
                     let timeline = compression
                         .iter()
-                        .map(|c| (c.0 * 10.0, "compression".to_string(), c.1))
+                        .map(|c| (c.0 * 10.0, sweep::engine::Phase::Compression, c.1))
                         .collect();
                     JobCurves {
                         seed: s as u64 + 1,

@@ -3,6 +3,7 @@
 //! smoke campaign.
 
 use std::path::{Path, PathBuf};
+use sweep::analysis::data::Phase;
 
 use assert_cmd::Command;
 use sweep::analysis::data::{CampaignData, JobCurves, RateData};
@@ -31,8 +32,7 @@ fn job(v: f64, seed: u64) -> JobCurves {
     let mut t = 0.0;
     for i in 1..=10 {
         t = 0.02 * i as f64;
-        j.timeline
-            .push((t, "pre_relax".into(), 0.5 * wobble(seed, t)));
+        j.timeline.push((t, Phase::PreRelax, 0.5 * wobble(seed, t)));
     }
     let t_start = t;
     let duration = 0.1 * (1e9 / v).sqrt();
@@ -44,7 +44,7 @@ fn job(v: f64, seed: u64) -> JobCurves {
         let c = 1.0 + 5.0 * rho * rho + 0.02 * wobble(seed, rho * 3.0);
         j.compression.push((rho, p, c));
         t = t_start + duration * (rho - RHO0) / (TARGET - RHO0);
-        j.timeline.push((t, "compression".into(), p));
+        j.timeline.push((t, Phase::Compression, p));
         p_end = p;
     }
     let t_c = t;
@@ -53,7 +53,7 @@ fn job(v: f64, seed: u64) -> JobCurves {
         let p = p_end * (0.8 + 0.1 * (-tr / 0.005).exp() + 0.1 * (-tr / 0.1).exp())
             + 2.0 * wobble(seed, tr);
         j.relaxation.push((tr, p));
-        j.timeline.push((t_c + tr, "post_relax".into(), p));
+        j.timeline.push((t_c + tr, Phase::PostRelax, p));
     }
     j
 }

@@ -1,6 +1,8 @@
 //! The input of the analysis: the finished jobs of a campaign, rate by rate
 //! (read from the store by `store::analysis`, or built by hand in tests).
 
+/// The phase of a sample (the engine's; stored as its name only in SQL).
+pub use crate::engine::Phase;
 use serde::{Deserialize, Serialize};
 
 use crate::engine::params::ModelParams;
@@ -28,8 +30,8 @@ pub struct JobCurves {
     /// the first is (0, p at the end of compression) where the trajectory
     /// holds that state (a one-step block, MODEL_VERSION ≥ 4).
     pub relaxation: Vec<(f64, f64)>,
-    /// Every sample: time since the start (ns), phase name, pressure (MPa).
-    pub timeline: Vec<(f64, String, f64)>,
+    /// Every sample: time since the start (ns), phase, pressure (MPa).
+    pub timeline: Vec<(f64, Phase, f64)>,
 }
 
 /// The finished jobs of one rate.

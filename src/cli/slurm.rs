@@ -14,7 +14,7 @@ use crate::engine::MODEL_VERSION;
 use crate::runner::lock::CampaignLock;
 use crate::runner::report::{human_duration, Reporter};
 use crate::runner::{self, adaptive, Event, RunOptions};
-use crate::slurm::{self, Manifest, ManifestJob, ManifestTask, Progress, ScriptOptions};
+use crate::slurm::{self, Manifest, ManifestJob, ManifestTask, Progress, ScriptOptions, TaskState};
 use crate::store::shards::{shard_path, MergeOutcome, Submission, TaskJob};
 use crate::store::{JobStatus, Store};
 use crate::sweep::{Campaign, Job, SweepSpec};
@@ -578,7 +578,7 @@ impl ProgressFile {
                     .unwrap_or(0),
                 host: crate::provenance::host_name(),
                 pid: std::process::id(),
-                state: "running".into(),
+                state: TaskState::Running,
                 started_at: now.clone(),
                 updated_at: now,
                 started_unix: slurm::unix_now(),
@@ -632,14 +632,14 @@ impl ProgressFile {
                     .failures
                     .push((runner::job_label(&self.jobs[*index]), error.clone()));
             }
-            Event::StoreFailed { .. } => self.progress.state = "stopped".into(),
+            Event::StoreFailed { .. } => self.progress.state = TaskState::Stopped,
             Event::CampaignFinished => {
-                if self.progress.state == "running" {
+                if self.progress.state == TaskState::Running {
                     let ended = self.progress.done + self.progress.failed;
                     self.progress.state = if ended == self.progress.jobs {
-                        "finished".into()
+                        TaskState::Finished
                     } else {
-                        "interrupted".into()
+                        TaskState::Interrupted
                     };
                 }
             }
@@ -884,7 +884,7 @@ pub fn status(store: &Store, campaign_id: i64, db: &Path) -> anyhow::Result<()> 
             match &p {
                 Some(p) => {
                     total.add(p);
-                    let running = p.state == "running" && live;
+                    let running = p.state == TaskState::Running && live;
                     if running {
                         total.running += 1;
                         total.eta = match (total.eta, p.eta_seconds()) {

@@ -4,13 +4,23 @@ use plotters::style::{Color, RGBColor, BLACK};
 
 use super::render::{Axis, Figure, Layer, Panel, Stroke};
 use super::Context;
-use crate::analysis::data::{JobCurves, RateData};
+use crate::analysis::data::{JobCurves, Phase, RateData};
 
-const PHASES: [(&str, &str, RGBColor, f64); 3] = [
-    ("pre_relax", "pre-relaxation", RGBColor(120, 160, 230), 0.16),
-    ("compression", "compression", RGBColor(250, 160, 60), 0.22),
+const PHASES: [(Phase, &str, RGBColor, f64); 3] = [
     (
-        "post_relax",
+        Phase::PreRelax,
+        "pre-relaxation",
+        RGBColor(120, 160, 230),
+        0.16,
+    ),
+    (
+        Phase::Compression,
+        "compression",
+        RGBColor(250, 160, 60),
+        0.22,
+    ),
+    (
+        Phase::PostRelax,
         "post-relaxation",
         RGBColor(90, 190, 110),
         0.16,
@@ -72,12 +82,12 @@ pub(crate) fn mean_by_index(jobs: &[JobCurves]) -> (Vec<(f64, f64)>, usize) {
 
 /// Where each phase starts and ends in a timeline: (phase, start, end), with
 /// boundaries midway between the last sample of a phase and the first of the next.
-fn phase_spans(timeline: &[(f64, String, f64)]) -> Vec<(String, f64, f64)> {
-    let mut spans: Vec<(String, f64, f64)> = Vec::new();
-    for (t, phase, _) in timeline {
+fn phase_spans(timeline: &[(f64, Phase, f64)]) -> Vec<(Phase, f64, f64)> {
+    let mut spans: Vec<(Phase, f64, f64)> = Vec::new();
+    for &(t, phase, _) in timeline {
         match spans.last_mut() {
-            Some(last) if &last.0 == phase => last.2 = *t,
-            _ => spans.push((phase.clone(), *t, *t)),
+            Some(last) if last.0 == phase => last.2 = t,
+            _ => spans.push((phase, t, t)),
         }
     }
     for k in 1..spans.len() {
@@ -187,10 +197,7 @@ mod tests {
 
     fn job(times: &[f64], p: f64) -> JobCurves {
         JobCurves {
-            timeline: times
-                .iter()
-                .map(|&t| (t, "pre_relax".to_string(), p))
-                .collect(),
+            timeline: times.iter().map(|&t| (t, Phase::PreRelax, p)).collect(),
             ..Default::default()
         }
     }
@@ -209,18 +216,18 @@ mod tests {
 
     #[test]
     fn spans_meet_midway() {
-        let tl: Vec<(f64, String, f64)> = [
-            (0.5, "pre_relax"),
-            (1.5, "pre_relax"),
-            (2.5, "compression"),
-            (3.5, "post_relax"),
+        let tl: Vec<(f64, Phase, f64)> = [
+            (0.5, Phase::PreRelax),
+            (1.5, Phase::PreRelax),
+            (2.5, Phase::Compression),
+            (3.5, Phase::PostRelax),
         ]
         .iter()
-        .map(|(t, p)| (*t, p.to_string(), 0.0))
+        .map(|&(t, p)| (t, p, 0.0))
         .collect();
         let s = phase_spans(&tl);
-        assert_eq!(s[0], ("pre_relax".into(), 0.0, 2.0));
-        assert_eq!(s[1], ("compression".into(), 2.0, 3.0));
-        assert_eq!(s[2], ("post_relax".into(), 3.0, 3.5));
+        assert_eq!(s[0], (Phase::PreRelax, 0.0, 2.0));
+        assert_eq!(s[1], (Phase::Compression, 2.0, 3.0));
+        assert_eq!(s[2], (Phase::PostRelax, 3.0, 3.5));
     }
 }

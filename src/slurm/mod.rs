@@ -387,6 +387,31 @@ pub fn is_live(state: &str) -> bool {
 
 /// What a task says of itself, rewritten (atomically) as it goes: read by
 /// `sweep status` without opening the shard.
+/// Where an array task's worker stands (its progress file's `state`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskState {
+    #[default]
+    Running,
+    /// Every job of the task ended (done or failed).
+    Finished,
+    /// Checkpointed on a signal, jobs left.
+    Interrupted,
+    /// A database error stopped it.
+    Stopped,
+}
+
+impl std::fmt::Display for TaskState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            TaskState::Running => "running",
+            TaskState::Finished => "finished",
+            TaskState::Interrupted => "interrupted",
+            TaskState::Stopped => "stopped",
+        })
+    }
+}
+
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Progress {
     pub task: usize,
@@ -394,9 +419,7 @@ pub struct Progress {
     pub restarts: u32,
     pub host: String,
     pub pid: u32,
-    /// running, finished (every job ended), interrupted (checkpointed on a
-    /// signal), stopped (a database error).
-    pub state: String,
+    pub state: TaskState,
     pub started_at: String,
     pub updated_at: String,
     /// Unix seconds of `started_at` and `updated_at`, for rates.

@@ -7,6 +7,7 @@ use crate::analysis::asymptote::Asymptote;
 use crate::analysis::data::{CampaignData, JobCost, JobCurves, RateData};
 use crate::analysis::{AnalysisReport, RateLaw, RelaxationResult};
 use crate::engine::units::Units;
+use crate::engine::Phase;
 use crate::sweep::{SweepSpec, Variant};
 
 /// A campaign's stored spec, expanded again: its variants and rates.
@@ -174,12 +175,16 @@ impl Store {
         let mut end_of_compression = None;
         for row in rows {
             let (phase, t, tp, rho, p, k, block) = row.map_err(|e| self.sql(e))?;
-            match phase.as_str() {
-                "compression" => {
+            let phase = Phase::from_name(&phase).ok_or_else(|| StoreError::Other {
+                path: self.path.clone(),
+                message: format!("job {job_id}: a sample of unknown phase {phase:?}"),
+            })?;
+            match phase {
+                Phase::Compression => {
                     curves.compression.push((rho, p, k));
                     end_of_compression = (block == 1).then_some(p);
                 }
-                "post_relax" => curves.relaxation.push((tp, p)),
+                Phase::PostRelax => curves.relaxation.push((tp, p)),
                 _ => {}
             }
             curves.timeline.push((t, phase, p));
