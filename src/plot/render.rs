@@ -1033,7 +1033,7 @@ fn draw_panel<DB: DrawingBackend>(
     p: &Panel,
 ) -> Result<(), DrawError> {
     let xs = scale_of(&p.x, values(p, true), 0.02, 0.02);
-    let mut ys = scale_of(&p.y, values(p, false), p.footroom, p.headroom);
+    let ys = scale_of(&p.y, values(p, false), p.footroom, p.headroom);
     let y_area = |ys: &Scale| {
         ys.major
             .iter()
@@ -1053,10 +1053,60 @@ fn draw_panel<DB: DrawingBackend>(
         None => 0,
     };
 
-    // Legend: its size, its corner, and room above the data if every corner is taken.
     let labels = legend_labels(p);
+    let y_area_before = y_area(&ys);
+    let (corner, ys) = place_legend(
+        area,
+        p,
+        &xs,
+        ys,
+        &labels,
+        (x_area, y_area_before, caption_h),
+    );
+
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin(12)
+        .margin_right(28)
+        .x_label_area_size(x_area)
+        .y_label_area_size(y_area(&ys));
+    if let Some(c) = &p.caption {
+        builder.caption(c, (FONT, CAPTION_PX));
+    }
+    let mut chart = builder.build_cartesian_2d(xs.coord(), ys.coord())?;
+    let fx = |v: &f64| xs.label(*v);
+    let fy = |v: &f64| ys.label(*v);
+    chart
+        .configure_mesh()
+        .x_desc(p.x.label.as_str())
+        .y_desc(p.y.label.as_str())
+        .axis_desc_style((FONT, AXIS_DESC_PX))
+        .label_style((FONT, TICK_PX))
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fy)
+        .bold_line_style(RGBColor(218, 218, 218))
+        .light_line_style(RGBColor(242, 242, 242))
+        .axis_style(RGBColor(90, 90, 90))
+        .draw()?;
+
+    let rect: Rect = (xs.lo, xs.hi, ys.lo, ys.hi);
+    let span_texts = draw_layers(&mut chart, p, rect)?;
+    let legend = (!labels.is_empty()).then_some(corner);
+    draw_texts(area, &mut chart, p, rect, span_texts, legend)
+}
+
+/// Where the legend goes, and the y scale raised so that everything drawn
+/// lies below it when every corner is taken.
+fn place_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    xs: &Scale,
+    mut ys: Scale,
+    labels: &[&str],
+    (x_area, y_area, caption_h): (u32, u32, u32),
+) -> (SeriesLabelPosition, Scale) {
     let (aw, ah) = area.dim_in_pixel();
-    let plot_w = (aw as f64 - 12.0 - 28.0 - y_area(&ys) as f64).max(50.0);
+    let plot_w = (aw as f64 - 12.0 - 28.0 - y_area as f64).max(50.0);
     let plot_h = (ah as f64 - 24.0 - x_area as f64 - caption_h as f64).max(50.0);
     let label_w = labels
         .iter()
@@ -1088,39 +1138,20 @@ fn draw_panel<DB: DrawingBackend>(
             }
         }
     }
+    (corner, ys)
+}
 
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .margin(12)
-        .margin_right(28)
-        .x_label_area_size(x_area)
-        .y_label_area_size(y_area(&ys));
-    if let Some(c) = &p.caption {
-        builder.caption(c, (FONT, CAPTION_PX));
-    }
-    let mut chart = builder.build_cartesian_2d(xs.coord(), ys.coord())?;
-    let fx = |v: &f64| xs.label(*v);
-    let fy = |v: &f64| ys.label(*v);
-    chart
-        .configure_mesh()
-        .x_desc(p.x.label.as_str())
-        .y_desc(p.y.label.as_str())
-        .axis_desc_style((FONT, AXIS_DESC_PX))
-        .label_style((FONT, TICK_PX))
-        .x_label_formatter(&fx)
-        .y_label_formatter(&fy)
-        .bold_line_style(RGBColor(218, 218, 218))
-        .light_line_style(RGBColor(242, 242, 242))
-        .axis_style(RGBColor(90, 90, 90))
-        .draw()?;
-
-    let rect: Rect = (xs.lo, xs.hi, ys.lo, ys.hi);
+/// Every layer of the panel onto its chart: backgrounds first (spans,
+/// bands, reference lines), then the rest in the order given, which is also
+/// the legend's. Returns the spans' texts (x range and text) to place later.
+fn draw_layers<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    p: &Panel,
+    rect: Rect,
+) -> Result<Vec<(f64, f64, String)>, DrawError> {
     let to =
         |pt: (f64, f64)| -> Option<(f64, f64)> { Some((p.x.to_axis(pt.0)?, p.y.to_axis(pt.1)?)) };
     let inside = |q: (f64, f64)| q.0 >= rect.0 && q.0 <= rect.1 && q.1 >= rect.2 && q.1 <= rect.3;
-
-    // Backgrounds first (spans, bands, reference lines), then the rest in
-    // the order given, which is also the legend's order.
     let order = |l: &Layer| match l {
         Layer::Span { .. } => 0,
         Layer::Band { .. } => 1,
@@ -1161,43 +1192,18 @@ fn draw_panel<DB: DrawingBackend>(
                 }
             }
             Layer::Band { rows, color, label } => {
-                let mut runs: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new()];
-                for &(x, lo, hi) in rows {
-                    match (p.x.to_axis(x), p.y.to_axis(lo), p.y.to_axis(hi)) {
-                        (Some(x), Some(lo), Some(hi)) => {
-                            runs.last_mut().expect("non-empty").push((x, lo, hi))
-                        }
-                        _ => runs.push(Vec::new()),
-                    }
-                }
-                let c = *color;
-                let mut polys = Vec::new();
-                for run in runs.iter().filter(|r| r.len() >= 2) {
-                    let mut poly: Vec<(f64, f64)> = run.iter().map(|r| (r.0, r.2)).collect();
-                    poly.extend(run.iter().rev().map(|r| (r.0, r.1)));
-                    let clipped = clip_polygon(&poly, rect);
-                    if clipped.len() >= 3 {
-                        polys.push(clipped);
-                    }
-                }
-                let anno =
-                    chart.draw_series(polys.into_iter().map(|q| Polygon::new(q, c.filled())))?;
-                if let Some(l) = label {
-                    anno.label(l.as_str()).legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 7), (x + 22, y + 7)], c.filled())
-                    });
-                }
+                draw_band(chart, p, rows, *color, label.as_deref(), rect)?;
             }
             Layer::HLine { y, stroke } => {
                 let Some(y) = p.y.to_axis(*y) else { continue };
                 if y >= rect.2 && y <= rect.3 {
-                    draw_lines(&mut chart, vec![vec![(rect.0, y), (rect.1, y)]], stroke)?;
+                    draw_lines(chart, vec![vec![(rect.0, y), (rect.1, y)]], stroke)?;
                 }
             }
             Layer::VLine { x, stroke } => {
                 let Some(x) = p.x.to_axis(*x) else { continue };
                 if x >= rect.0 && x <= rect.1 {
-                    draw_lines(&mut chart, vec![vec![(x, rect.2), (x, rect.3)]], stroke)?;
+                    draw_lines(chart, vec![vec![(x, rect.2), (x, rect.3)]], stroke)?;
                 }
             }
             Layer::Line {
@@ -1208,7 +1214,7 @@ fn draw_panel<DB: DrawingBackend>(
             } => {
                 let pts: Vec<Option<(f64, f64)>> = points.iter().map(|&q| to(q)).collect();
                 let pieces = clip_polyline(&pts, rect);
-                let anno = draw_lines(&mut chart, pieces, stroke)?;
+                let anno = draw_lines(chart, pieces, stroke)?;
                 if let Some(l) = label {
                     let key = key_element!(Some(*stroke), None);
                     anno.label(l.as_str()).legend(key);
@@ -1223,36 +1229,7 @@ fn draw_panel<DB: DrawingBackend>(
                 anno.label(label.as_str())
                     .legend(key_element!(*stroke, *marker));
             }
-            Layer::ErrorBars { bars, color } => {
-                // Drawn by hand (plotters' ErrorBar needs a feature we do not build).
-                let style = color.stroke_width(2);
-                let mut stems = Vec::new();
-                let mut caps = Vec::new();
-                for &(x, y, lo, hi) in bars {
-                    let (Some(x), Some(y)) = (p.x.to_axis(x), p.y.to_axis(y)) else {
-                        continue;
-                    };
-                    if x < rect.0 || x > rect.1 {
-                        continue;
-                    }
-                    let lo = p.y.to_axis(lo).unwrap_or(y).clamp(rect.2, rect.3);
-                    let hi = p.y.to_axis(hi).unwrap_or(y).clamp(rect.2, rect.3);
-                    if hi <= lo {
-                        continue;
-                    }
-                    stems.push(PathElement::new(vec![(x, lo), (x, hi)], style));
-                    for end in [lo, hi] {
-                        if end > rect.2 && end < rect.3 {
-                            caps.push(
-                                EmptyElement::at((x, end))
-                                    + PathElement::new(vec![(-4, 0), (4, 0)], style),
-                            );
-                        }
-                    }
-                }
-                chart.draw_series(stems)?;
-                chart.draw_series(caps)?;
-            }
+            Layer::ErrorBars { bars, color } => draw_error_bars(chart, p, bars, *color, rect)?,
             Layer::Points {
                 points,
                 color,
@@ -1280,8 +1257,19 @@ fn draw_panel<DB: DrawingBackend>(
             }
         }
     }
+    Ok(span_texts)
+}
 
-    // Span texts at the foot of their strip, where they fit.
+/// The spans' texts at the foot of their strip, where they fit; the legend;
+/// the panel's message (or "no data").
+fn draw_texts<'a, DB: DrawingBackend + 'a>(
+    area: &DrawingArea<DB, Shift>,
+    chart: &mut Chart<'a, DB>,
+    p: &Panel,
+    rect: Rect,
+    span_texts: Vec<(f64, f64, String)>,
+    legend: Option<SeriesLabelPosition>,
+) -> Result<(), DrawError> {
     let plot_area = chart.plotting_area();
     let text_style = TextStyle::from((FONT, TICK_PX).into_font())
         .color(&RGBColor(70, 70, 70))
@@ -1299,7 +1287,7 @@ fn draw_panel<DB: DrawingBackend>(
         }
     }
 
-    if !labels.is_empty() {
+    if let Some(corner) = legend {
         chart
             .configure_series_labels()
             .position(corner)
@@ -1327,6 +1315,78 @@ fn draw_panel<DB: DrawingBackend>(
             plot_area.draw_text(line, &style, (w as i32 / 2, y))?;
         }
     }
+    Ok(())
+}
+
+/// A band between two curves, cut where a point is off the axes, clipped.
+fn draw_band<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    p: &Panel,
+    rows: &[(f64, f64, f64)],
+    color: RGBAColor,
+    label: Option<&str>,
+    rect: Rect,
+) -> Result<(), DrawError> {
+    let mut runs: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new()];
+    for &(x, lo, hi) in rows {
+        match (p.x.to_axis(x), p.y.to_axis(lo), p.y.to_axis(hi)) {
+            (Some(x), Some(lo), Some(hi)) => runs.last_mut().expect("non-empty").push((x, lo, hi)),
+            _ => runs.push(Vec::new()),
+        }
+    }
+    let c = color;
+    let mut polys = Vec::new();
+    for run in runs.iter().filter(|r| r.len() >= 2) {
+        let mut poly: Vec<(f64, f64)> = run.iter().map(|r| (r.0, r.2)).collect();
+        poly.extend(run.iter().rev().map(|r| (r.0, r.1)));
+        let clipped = clip_polygon(&poly, rect);
+        if clipped.len() >= 3 {
+            polys.push(clipped);
+        }
+    }
+    let anno = chart.draw_series(polys.into_iter().map(|q| Polygon::new(q, c.filled())))?;
+    if let Some(l) = label {
+        anno.label(l)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 7), (x + 22, y + 7)], c.filled()));
+    }
+    Ok(())
+}
+
+/// Vertical error bars with caps, drawn by hand (plotters' ErrorBar needs a
+/// feature we do not build).
+fn draw_error_bars<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    p: &Panel,
+    bars: &[(f64, f64, f64, f64)],
+    color: RGBAColor,
+    rect: Rect,
+) -> Result<(), DrawError> {
+    let style = color.stroke_width(2);
+    let mut stems = Vec::new();
+    let mut caps = Vec::new();
+    for &(x, y, lo, hi) in bars {
+        let (Some(x), Some(y)) = (p.x.to_axis(x), p.y.to_axis(y)) else {
+            continue;
+        };
+        if x < rect.0 || x > rect.1 {
+            continue;
+        }
+        let lo = p.y.to_axis(lo).unwrap_or(y).clamp(rect.2, rect.3);
+        let hi = p.y.to_axis(hi).unwrap_or(y).clamp(rect.2, rect.3);
+        if hi <= lo {
+            continue;
+        }
+        stems.push(PathElement::new(vec![(x, lo), (x, hi)], style));
+        for end in [lo, hi] {
+            if end > rect.2 && end < rect.3 {
+                caps.push(
+                    EmptyElement::at((x, end)) + PathElement::new(vec![(-4, 0), (4, 0)], style),
+                );
+            }
+        }
+    }
+    chart.draw_series(stems)?;
+    chart.draw_series(caps)?;
     Ok(())
 }
 
