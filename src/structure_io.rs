@@ -24,6 +24,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::engine::neighbor::nearest_image;
 use crate::engine::params::{JobParams, StructureFile};
 use crate::engine::schedule;
 use crate::engine::units::Units;
@@ -652,67 +653,46 @@ fn parse_csv(text: &str, job: &JobParams, err: ErrFn) -> Result<Parsed, ImportEr
 
 /// Pairs at a centre distance below one diameter (minimum image), the
 /// deepest overlap 1 − r (units of d) and its pair. A grid of cells of at
-/// least one diameter: O(N).
+/// least one diameter, O(N); a cell under three cells wide is searched pair
+/// by pair (`init::neighbours_within`).
 fn overlaps(x: &[f64], y: &[f64], side: f64) -> (usize, f64, (usize, usize)) {
-    let n = x.len();
-    let cells = ((side / 1.0).floor() as usize).clamp(1, 4096);
-    let size = side / cells as f64;
-    let cell = |v: f64| ((v / size) as usize).min(cells - 1);
-    let mut heads: Vec<Vec<usize>> = vec![Vec::new(); cells * cells];
-    for k in 0..n {
-        heads[cell(y[k]) * cells + cell(x[k])].push(k);
-    }
-    let (mut count, mut deepest, mut pair) = (0, 0.0, (0, 0));
-    for i in 0..n {
-        let (cx, cy) = (cell(x[i]) as i64, cell(y[i]) as i64);
-        let reach: i64 = if cells < 3 { 0 } else { 1 };
-        let mut seen = std::collections::HashSet::new();
-        for dy in -reach..=reach {
-            for dx in -reach..=reach {
-                let ox = (cx + dx).rem_euclid(cells as i64) as usize;
-                let oy = (cy + dy).rem_euclid(cells as i64) as usize;
-                let list: &[usize] = if cells < 3 {
-                    &[]
-                } else {
-                    &heads[oy * cells + ox]
-                };
-                for &j in list {
-                    if j > i && seen.insert(j) {
-                        check_pair(x, y, side, i, j, &mut count, &mut deepest, &mut pair);
+    let cells = (side.floor() as usize).min(4096);
+    let mut close: Vec<(usize, usize, f64, f64)> = Vec::new();
+    if cells < 3 {
+        close = crate::engine::init::neighbours_within(x, y, side, 1.0);
+    } else {
+        let size = side / cells as f64;
+        let cell = |v: f64| ((v / size) as usize).min(cells - 1);
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); cells * cells];
+        for k in 0..x.len() {
+            members[cell(y[k]) * cells + cell(x[k])].push(k);
+        }
+        for i in 0..x.len() {
+            let (cx, cy) = (cell(x[i]), cell(y[i]));
+            // Three cells or more a side: the nine neighbour cells are distinct.
+            for oy in [cells - 1, 0, 1] {
+                for ox in [cells - 1, 0, 1] {
+                    let c = ((cy + oy) % cells) * cells + (cx + ox) % cells;
+                    for &j in members[c].iter().filter(|&&j| j > i) {
+                        let (dx, _) = nearest_image(x[j] - x[i], side);
+                        let (dy, _) = nearest_image(y[j] - y[i], side);
+                        if dx * dx + dy * dy < 1.0 {
+                            close.push((i, j, dx, dy));
+                        }
                     }
                 }
             }
         }
-        if cells < 3 {
-            for j in i + 1..n {
-                check_pair(x, y, side, i, j, &mut count, &mut deepest, &mut pair);
-            }
+    }
+    let (mut deepest, mut pair) = (0.0, (0, 0));
+    for &(i, j, dx, dy) in &close {
+        let h = 1.0 - dx.hypot(dy);
+        if h > deepest {
+            deepest = h;
+            pair = (i, j);
         }
     }
-    (count, deepest, pair)
-}
-
-#[allow(clippy::too_many_arguments)]
-fn check_pair(
-    x: &[f64],
-    y: &[f64],
-    side: f64,
-    i: usize,
-    j: usize,
-    count: &mut usize,
-    deepest: &mut f64,
-    pair: &mut (usize, usize),
-) {
-    let image = |d: f64| d - side * (d / side).round();
-    let (dx, dy) = (image(x[j] - x[i]), image(y[j] - y[i]));
-    let r = (dx * dx + dy * dy).sqrt();
-    if r < 1.0 {
-        *count += 1;
-        if 1.0 - r > *deepest {
-            *deepest = 1.0 - r;
-            *pair = (i, j);
-        }
-    }
+    (close.len(), deepest, pair)
 }
 
 #[cfg(test)]

@@ -381,3 +381,53 @@ fn snapshots_of_a_job_killed_and_resumed_are_bit_identical() {
     assert_eq!(snapshots_hash(&db).1, 96);
     assert_eq!(samples_hash(&db), samples_hash(&reference));
 }
+
+#[test]
+fn simulate_writes_its_snapshots_as_files_with_an_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let snaps = dir.path().join("snaps");
+    succeeds(&[
+        "simulate",
+        "--strain-per-step",
+        "1e-4",
+        "--particles",
+        "120",
+        "--pre-relax-ns",
+        "0.05",
+        "--post-relax-ns",
+        "0.05",
+        "--snapshots",
+        snaps.to_str().unwrap(),
+        "--snapshot-phase-ends",
+        "--snapshot-densities",
+        "0.7,0.9",
+    ]);
+    let index = std::fs::read_to_string(snaps.join("index.csv")).unwrap();
+    let rows: Vec<&str> = index.lines().skip(1).collect();
+    // start, end of pre_relax, two densities, end of compression, end.
+    assert_eq!(rows.len(), 6, "{index}");
+    for row in &rows {
+        let file = row.rsplit(',').next().unwrap();
+        let text = std::fs::read_to_string(snaps.join(file)).unwrap();
+        assert_eq!(text.lines().next(), Some("120"), "{file}");
+    }
+    let rho07: Vec<&str> = rows[2].split(',').collect();
+    assert_eq!(rho07[1], "\"rho=0.7\"");
+    let density: f64 = rho07[2].parse().unwrap();
+    assert!((0.7..0.7 * (1.0 + 2e-4)).contains(&density), "{density}");
+    let e = fails(&[
+        "simulate",
+        "--rate",
+        "v1",
+        "--particles",
+        "120",
+        "--snapshots",
+        "x",
+        "--snapshot-densities",
+        "0.97",
+    ]);
+    assert!(
+        e.contains("--snapshot-densities: must be a density strictly between"),
+        "{e}"
+    );
+}

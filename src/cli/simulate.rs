@@ -9,7 +9,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::engine::params::{study_rate, JobParams, STUDY_RATES};
-use crate::engine::sim::{LogTimes, SnapshotPoint, SnapshotRequest};
+use crate::engine::sim::{LogTimes, SnapshotCursor, SnapshotPoint, SnapshotRequest};
 use crate::engine::{Phase, Sample, Simulation};
 use crate::snapshot::Snapshot;
 
@@ -339,11 +339,13 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     };
     let total = sim.plan().total_steps();
     let request = args.snapshot_request(&job)?;
-    let points = sim.snapshot_points(&request);
     let mut snapshots = SnapshotFiles::open(args)?;
-    // Files of points at or before the step resumed from are already written,
-    // but writing one again gives the same bytes.
-    let mut next_point = points.partition_point(|p| p.step < sim.state().step);
+    // The point at the step resumed from may not have been written before
+    // the interruption: it is written again (the same bytes).
+    let mut points = SnapshotCursor::new(
+        sim.snapshot_points(&request),
+        sim.state().step.checked_sub(1),
+    );
     let terminal = std::io::stderr().is_terminal();
     let bar = if terminal {
         let bar = ProgressBar::new(total);
@@ -369,12 +371,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
             break Ok(());
         }
         if let Some(files) = &mut snapshots {
-            files.write_due(&sim, &points, &mut next_point)?;
+            files.write_due(&sim, &mut points)?;
         }
         let phase = sim.phase();
-        let to_point = points
-            .get(next_point)
-            .map_or(u64::MAX, |p| p.step - sim.state().step);
+        let to_point = points.steps_to_next(sim.state().step);
         match sim.run(chunk.min(to_point), &mut samples) {
             Ok(status) => {
                 if status.phase_ended {
@@ -425,8 +425,8 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     };
     bar.finish_and_clear();
     if let (Some(files), true) = (&mut snapshots, outcome.is_ok()) {
-        files.write_due(&sim, &points, &mut next_point)?;
-        files.finish(&sim, &points, next_point)?;
+        files.write_due(&sim, &mut points)?;
+        files.finish(&sim, points.taken())?;
     }
     let wall = wall_before + started.elapsed().as_secs_f64();
     if let (Some(path), true) = (&args.checkpoint, sim.is_done()) {
@@ -588,17 +588,8 @@ impl SnapshotFiles {
 
     /// Write the files of the points due at the current step (atomically:
     /// a sibling file, then a rename).
-    fn write_due(
-        &mut self,
-        sim: &Simulation,
-        points: &[SnapshotPoint],
-        next: &mut usize,
-    ) -> anyhow::Result<()> {
-        use super::snapshot::SnapshotFormat as F;
-        while let Some(p) = points.get(*next) {
-            if p.step != sim.state().step {
-                break;
-            }
+    fn write_due(&mut self, sim: &Simulation, points: &mut SnapshotCursor) -> anyhow::Result<()> {
+        for p in points.take_due(sim.state().step) {
             let snapshot = Snapshot::of(sim, "simulate");
             let name = format!("step-{:012}.{}", p.step, self.extension());
             let path = self.dir.join(&name);
@@ -607,32 +598,22 @@ impl SnapshotFiles {
                 std::fs::File::create(&tmp)
                     .with_context(|| format!("cannot write {}", tmp.display()))?,
             );
-            match self.format {
-                F::Dump => snapshot.write_lammps_dump(&mut w)?,
-                F::Xyz => snapshot.write_extended_xyz(&mut w)?,
-                F::Csv => snapshot.write_csv(&mut w)?,
-            }
+            self.format.write(&snapshot, &mut w)?;
             w.flush()?;
             drop(w);
             std::fs::rename(&tmp, &path)
                 .with_context(|| format!("cannot write {}", path.display()))?;
-            *next += 1;
         }
         Ok(())
     }
 
     /// The index of every file written (after a resume, the earlier run's
     /// too: the points are the job's, all written once it is done).
-    fn finish(
-        &self,
-        sim: &Simulation,
-        points: &[SnapshotPoint],
-        written: usize,
-    ) -> anyhow::Result<()> {
+    fn finish(&self, sim: &Simulation, written: &[SnapshotPoint]) -> anyhow::Result<()> {
         let path = self.dir.join("index.csv");
         let mut text = String::from("step,label,density,time_ns,file\n");
         let dt_ns = sim.dt() * sim.units().time_ns();
-        for p in &points[..written] {
+        for p in written {
             text.push_str(&format!(
                 "{},\"{}\",{},{},step-{:012}.{}\n",
                 p.step,

@@ -50,6 +50,17 @@ impl From<ColourArg> for ColourBy {
     }
 }
 
+impl SnapshotFormat {
+    /// Write one frame in this format.
+    pub fn write(self, snapshot: &Snapshot, w: &mut dyn Write) -> std::io::Result<()> {
+        match self {
+            SnapshotFormat::Dump => snapshot.write_lammps_dump(w),
+            SnapshotFormat::Xyz => snapshot.write_extended_xyz(w),
+            SnapshotFormat::Csv => snapshot.write_csv(w),
+        }
+    }
+}
+
 #[derive(Debug, Args)]
 pub struct SnapshotArgs {
     /// Database (default: the most recently written results/*.sqlite).
@@ -323,11 +334,7 @@ fn write_outputs(
     if let Some(out) = &out {
         let mut w = super::output(out)?;
         for (snapshot, _) in frames {
-            match args.format {
-                SnapshotFormat::Dump => snapshot.write_lammps_dump(&mut w)?,
-                SnapshotFormat::Xyz => snapshot.write_extended_xyz(&mut w)?,
-                SnapshotFormat::Csv => snapshot.write_csv(&mut w)?,
-            }
+            args.format.write(snapshot, &mut w)?;
         }
         w.flush()?;
         if out.as_os_str() != "-" {

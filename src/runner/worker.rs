@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, Sender};
 
 use super::{host_name, Counters, DbMsg, Event, Task};
-use crate::engine::sim::SnapshotPoint;
+use crate::engine::sim::SnapshotCursor;
 use crate::engine::{EngineError, Simulation};
 use crate::store::snapshots::{SnapshotMeta, SnapshotRecord};
 use crate::store::{JobProgress, JobTime, Store};
@@ -143,13 +143,9 @@ fn run_job(
     let mut samples = Vec::new();
     // Snapshot points at or before the checkpoint resumed from were committed
     // with it.
-    let points = sim.snapshot_points(&job.snapshots);
-    let mut next_point = match resumed_at {
-        Some(step) => points.partition_point(|p| p.step <= step),
-        None => 0,
-    };
+    let mut points = SnapshotCursor::new(sim.snapshot_points(&job.snapshots), resumed_at);
     let mut snapshots = Vec::new();
-    take_due_snapshots(&sim, &points, &mut next_point, &mut snapshots);
+    take_due_snapshots(&sim, &mut points, &mut snapshots);
     let mut last_checkpoint = Instant::now();
     loop {
         if stop.load(Ordering::SeqCst) {
@@ -171,16 +167,14 @@ fn run_job(
         }
         // Stop at the next snapshot point (the chunking never changes the
         // trajectory).
-        let to_point = points
-            .get(next_point)
-            .map_or(u64::MAX, |p| p.step - sim.state().step);
+        let to_point = points.steps_to_next(sim.state().step);
         let t0 = Instant::now();
         let status = sim
             .run(chunk.min(to_point), &mut samples)
             .map_err(|e: EngineError| e.to_string())?;
         let dt = t0.elapsed().as_secs_f64();
         let t = Instant::now();
-        take_due_snapshots(&sim, &points, &mut next_point, &mut snapshots);
+        take_due_snapshots(&sim, &mut points, &mut snapshots);
         let obs = sim.last_observables();
         let _ = ev_tx.send(Event::JobProgress {
             index: task.index,
@@ -226,16 +220,11 @@ fn run_job(
 /// Take the snapshots due at the simulation's current step.
 fn take_due_snapshots(
     sim: &Simulation,
-    points: &[SnapshotPoint],
-    next: &mut usize,
+    points: &mut SnapshotCursor,
     out: &mut Vec<SnapshotRecord>,
 ) {
-    while let Some(p) = points.get(*next) {
-        if p.step != sim.state().step {
-            break;
-        }
+    for p in points.take_due(sim.state().step) {
         out.push(snapshot_record(sim, &p.label));
-        *next += 1;
     }
 }
 

@@ -181,15 +181,7 @@ impl Campaign {
                     })
                 }
             }
-            let plan = PhasePlan::of(&params).map_err(|e| SpecError::Invalid {
-                file: self.file.clone(),
-                path: format!("rates[{k}]"),
-                message: if variant.label.is_empty() {
-                    e.to_string()
-                } else {
-                    format!("variant {:?}: {e}", variant.label)
-                },
-            })?;
+            // Per job: a structure file sets its own initial density.
             let p = &params.protocol;
             self.spec
                 .snapshots
@@ -199,6 +191,15 @@ impl Campaign {
                     path: e.path.clone(),
                     message: format!("must be {}, got {}", e.expected, e.found),
                 })?;
+            let plan = PhasePlan::of(&params).map_err(|e| SpecError::Invalid {
+                file: self.file.clone(),
+                path: format!("rates[{k}]"),
+                message: if variant.label.is_empty() {
+                    e.to_string()
+                } else {
+                    format!("variant {:?}: {e}", variant.label)
+                },
+            })?;
             let total_steps = plan.total_steps();
             jobs.push(Job {
                 id: job_id(&params),

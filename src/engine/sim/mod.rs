@@ -10,7 +10,7 @@ mod snapshots;
 pub use checkpoint::params_hash;
 pub use contacts::PairForce;
 pub use plan::PhasePlan;
-pub use snapshots::{LogTimes, SnapshotPoint, SnapshotRequest, MAX_SNAPSHOTS};
+pub use snapshots::{LogTimes, SnapshotCursor, SnapshotPoint, SnapshotRequest, MAX_SNAPSHOTS};
 
 use serde::{Deserialize, Serialize};
 

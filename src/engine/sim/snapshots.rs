@@ -52,6 +52,45 @@ pub struct SnapshotPoint {
     pub label: String,
 }
 
+/// A job's snapshot points and the next one due, for a loop that advances
+/// the simulation: how far it may run, and which points the current step
+/// reaches.
+#[derive(Clone, Debug)]
+pub struct SnapshotCursor {
+    points: Vec<SnapshotPoint>,
+    next: usize,
+}
+
+impl SnapshotCursor {
+    /// The points after `resumed_at` (those at or before it were recorded
+    /// with the state resumed from), or all of them for a fresh start.
+    pub fn new(points: Vec<SnapshotPoint>, resumed_at: Option<u64>) -> Self {
+        let next = resumed_at.map_or(0, |step| points.partition_point(|p| p.step <= step));
+        SnapshotCursor { points, next }
+    }
+
+    /// Steps from `step` to the next point (`u64::MAX` when none is left).
+    pub fn steps_to_next(&self, step: u64) -> u64 {
+        self.points
+            .get(self.next)
+            .map_or(u64::MAX, |p| p.step - step)
+    }
+
+    /// The points at `step`, each returned once.
+    pub fn take_due(&mut self, step: u64) -> &[SnapshotPoint] {
+        let start = self.next;
+        while self.points.get(self.next).is_some_and(|p| p.step == step) {
+            self.next += 1;
+        }
+        &self.points[start..self.next]
+    }
+
+    /// The points already taken.
+    pub fn taken(&self) -> &[SnapshotPoint] {
+        &self.points[..self.next]
+    }
+}
+
 impl SnapshotRequest {
     pub fn is_empty(&self) -> bool {
         !self.phase_ends && self.densities.is_empty() && self.relaxation.is_none()
