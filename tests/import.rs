@@ -14,7 +14,6 @@ use sweep::engine::init;
 use sweep::engine::params::{InitialStructure, JobParams, StructureFile};
 use sweep::engine::schedule::side_for_density;
 use sweep::structure_io;
-use sweep::sweep::jobs::job_id;
 
 const N: usize = 120;
 
@@ -473,7 +472,10 @@ fn a_spec_reads_one_file_per_seed_and_its_content_is_the_identity() {
     let id_of = |j: &JobParams| {
         let mut j = j.clone();
         structure_io::load(&mut j).unwrap();
-        job_id(&j)
+        sweep::engine::ValidParams::new(j)
+            .unwrap()
+            .job_id()
+            .to_string()
     };
     let copy = d.join("elsewhere.data");
     std::fs::copy(d.join("structures/seed-1.data"), &copy).unwrap();

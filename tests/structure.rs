@@ -150,7 +150,12 @@ fn random_sequential_addition_refuses_a_density_beyond_jamming() {
 #[test]
 fn the_generator_is_part_of_the_job_identity() {
     use sweep::engine::params::{InitialStructure, JobParams};
-    use sweep::sweep::jobs::job_id;
+    let job_id = |p: &JobParams| {
+        sweep::engine::ValidParams::new(p.clone())
+            .unwrap()
+            .job_id()
+            .to_string()
+    };
     let tree = JobParams::study(1e-5, 1);
     assert_eq!(tree.protocol.initial_structure, InitialStructure::Tree);
     // The id of the study's v1 job of seed 1, as MODEL_VERSION 4 stored it

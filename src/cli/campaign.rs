@@ -220,8 +220,6 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
                 .collect();
             let first = jobs[0];
             let plan = PhasePlan::of(&first.params)?;
-            let dt_s = first.params.protocol.dt_factor
-                * crate::engine::units::Units::of(&first.params.model.material).time_s;
             let cost: f64 = jobs.iter().map(|j| j.cost).sum();
             let wall = calibration_of(&first.params, &variant.label)?
                 .map(|c| c.job_seconds(&first.params, &plan));
@@ -246,7 +244,7 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
                 },
                 rate.name,
                 first.params.strain_per_step,
-                2.0 * first.params.strain_per_step / dt_s,
+                first.params.strain_rate_per_s(),
                 seeds,
                 first.total_steps,
                 cost,

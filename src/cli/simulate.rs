@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::engine::params::{study_rate, JobParams, STUDY_RATES};
 use crate::engine::sim::{LogTimes, SnapshotCursor, SnapshotPoint, SnapshotRequest};
-use crate::engine::{Phase, Sample, Simulation};
+use crate::engine::{Phase, Sample, Simulation, ValidParams};
 use crate::snapshot::Snapshot;
 
 #[derive(Debug, Args)]
@@ -152,8 +152,9 @@ impl SimulateArgs {
             })?;
         Ok(request)
     }
-    /// The job the arguments describe (validated by the engine).
-    pub fn job(&self) -> anyhow::Result<JobParams> {
+    /// The job the arguments describe, validated (the one validation of a
+    /// `simulate` job).
+    pub fn job(&self) -> anyhow::Result<ValidParams> {
         let strain = match (&self.rate, self.strain_per_step) {
             (Some(name), None) => study_rate(name).with_context(|| {
                 let names: Vec<&str> = STUDY_RATES.iter().map(|(n, _)| *n).collect();
@@ -209,8 +210,7 @@ impl SimulateArgs {
             }
             crate::structure_io::attach(&mut job, path.display().to_string(), &loaded);
         }
-        job.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-        Ok(job)
+        ValidParams::new(job).map_err(|e| anyhow::anyhow!("{e}"))
     }
 }
 
@@ -262,7 +262,7 @@ const CHECKPOINT_EVERY: std::time::Duration = std::time::Duration::from_secs(60)
 
 fn read_checkpoint(
     path: &Path,
-    job: &JobParams,
+    job: &ValidParams,
 ) -> anyhow::Result<Option<(Simulation, SimulateCheckpoint)>> {
     let bytes = match std::fs::read(path) {
         Ok(b) => b,
@@ -468,7 +468,7 @@ fn print_summary(
         "job: N = {}, ε = {:e} per step (v = {:.3e} 1/s), seed {}, laws {}",
         job.particles,
         job.strain_per_step,
-        2.0 * job.strain_per_step / (sim.dt() * sim.units().time_s),
+        sim.params().strain_rate_per_s(),
         job.seed,
         sim.coefficients().laws.describe()
     )?;

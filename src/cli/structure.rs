@@ -12,7 +12,6 @@ use crate::engine::contact::Coefficients;
 use crate::engine::init;
 use crate::engine::params::JobParams;
 use crate::engine::schedule::side_for_density;
-use crate::engine::units::Units;
 use crate::structure_io;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -61,7 +60,7 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
     if let Some(c_h) = args.c_h {
         job.model.laws.elastic.c_h = c_h;
     }
-    job.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let job = crate::engine::ValidParams::new(job).map_err(|e| anyhow::anyhow!("{e}"))?;
     let c = Coefficients::new(&job.model);
     let side = side_for_density(job.particles, args.density);
     let (x, y) = init::build(
@@ -71,7 +70,7 @@ pub fn run(args: &StructureArgs) -> anyhow::Result<()> {
         1.0 - c.equilibrium_overlap(),
         job.seed,
     )?;
-    let units = Units::of(&job.model.material);
+    let units = *job.units();
     let title = format!(
         "sweep initial structure ({}), seed {}, N = {}, density {}",
         job.protocol.initial_structure.name(),

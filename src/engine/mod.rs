@@ -17,11 +17,13 @@ pub mod params;
 pub mod schedule;
 pub mod sim;
 pub mod units;
+pub mod valid;
 
 pub use observe::Sample;
 pub use params::{JobParams, ModelParams, ParamError, Protocol};
 pub use schedule::Phase;
 pub use sim::{PairForce, PhasePlan, RunStatus, Simulation, State, Structure};
+pub use valid::{IntoValid, ValidParams};
 
 /// Version of the engine's results: bump it whenever a change makes the same
 /// parameters give different trajectories, so that stored jobs are not mixed up.

@@ -1,8 +1,10 @@
 //! Parameters of a job: material, interaction laws, protocol and numerics (MODEL.md §1–3).
 //!
 //! These are the user-facing values, in the SI-derived units named in each
-//! field (GPa, nm, ns, J). They are validated once, by [`JobParams::validate`],
-//! and then turned into reduced coefficients by the engine. Every default is
+//! field (GPa, nm, ns, J). They are validated once, where they enter the
+//! program, into a [`ValidParams`](super::valid::ValidParams) (which runs
+//! [`JobParams::validate`]), and then turned into reduced coefficients by the
+//! engine. Every default is
 //! MODEL.md's; the ones marked "reconstruction" are ours and documented there.
 
 use serde::{Deserialize, Serialize};
@@ -635,9 +637,15 @@ impl Protocol {
 /// affine shrink of one step is a percent of the cell.
 pub const MAX_STRAIN_PER_STEP: f64 = 1e-2;
 
-/// Whether `e` is a strain per step a job may have: in (0, MAX_STRAIN_PER_STEP).
-pub fn strain_in_range(e: f64) -> bool {
-    e > 0.0 && e < MAX_STRAIN_PER_STEP && e.is_finite()
+/// The bound on a strain per step, the one place it is written: `e` in
+/// (0, MAX_STRAIN_PER_STEP), else an error at `strain_per_step`.
+pub fn check_strain_per_step(e: f64) -> Result<(), ParamError> {
+    check(
+        "strain_per_step",
+        e > 0.0 && e < MAX_STRAIN_PER_STEP,
+        &format!("in (0, {MAX_STRAIN_PER_STEP:e})"),
+        e,
+    )
 }
 
 /// The most steps one phase may plan: 1e12 (at 19 ns per particle-step, 220
@@ -760,12 +768,7 @@ impl JobParams {
             "in [2, 1e7]",
             self.particles as f64,
         )?;
-        check(
-            "strain_per_step",
-            strain_in_range(self.strain_per_step),
-            &format!("in (0, {MAX_STRAIN_PER_STEP:e})"),
-            self.strain_per_step,
-        )?;
+        check_strain_per_step(self.strain_per_step)?;
         self.validate_cost()
     }
 }

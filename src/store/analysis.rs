@@ -6,7 +6,7 @@ use super::{fin, JobStatus, Result, Store, StoreError};
 use crate::analysis::asymptote::Asymptote;
 use crate::analysis::data::{CampaignData, JobCost, JobCurves, RateData};
 use crate::analysis::{AnalysisReport, RateLaw, RelaxationResult};
-use crate::engine::units::Units;
+use crate::engine::valid::{strain_rate_per_s, time_step_s};
 use crate::engine::Phase;
 use crate::sweep::{SweepSpec, Variant};
 
@@ -83,7 +83,7 @@ impl Store {
     ) -> Result<CampaignData> {
         let spec = &campaign.spec;
         let scene = &variant.scene;
-        let dt_s = scene.protocol.dt_factor * Units::of(&scene.model.material).time_s;
+        let dt_s = time_step_s(&scene.protocol, &scene.model.material);
         let mut rates = Vec::new();
         let mut jobs_of = self
             .conn
@@ -126,7 +126,7 @@ impl Store {
             rates.push(RateData {
                 name: rate.name.clone(),
                 strain_per_step: strain,
-                strain_rate_per_s: 2.0 * strain / dt_s,
+                strain_rate_per_s: strain_rate_per_s(strain, dt_s),
                 jobs_expected: jobs.len(),
                 jobs: done,
             });

@@ -1,7 +1,7 @@
 //! Expansion of a spec into jobs (variant × rate × seed), and job identity.
 //!
 //! A job's id hashes its canonical resolved parameters (model, protocol, N,
-//! rate as strain per step, seed) with [`MODEL_VERSION`]; nothing else (pool
+//! rate as strain per step, seed) with [`MODEL_VERSION`] ([`ValidParams::job_id`]); nothing else (pool
 //! size, progress, paths, the variant's label or the campaign) enters it. The
 //! same spec always yields the same ids; a changed parameter yields new jobs
 //! and leaves stored results alone; a job that two variants or two campaigns
@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use super::axes::Variant;
 use super::spec::{SpecError, SweepSpec};
 use crate::engine::sim::SnapshotRequest;
-use crate::engine::{JobParams, PhasePlan, MODEL_VERSION};
+use crate::engine::{EngineError, JobParams, PhasePlan, ValidParams, MODEL_VERSION};
 
 /// One job of a campaign.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,7 +23,8 @@ pub struct Job {
     /// Name of its rate in the campaign.
     pub rate: String,
     pub seed: u64,
-    pub params: JobParams,
+    /// Its parameters, validated once (when the spec was expanded).
+    pub params: ValidParams,
     /// Steps of the whole protocol.
     pub total_steps: u64,
     /// Estimated cost: particle-steps.
@@ -50,16 +51,6 @@ pub struct Campaign {
     pub jobs: Vec<Job>,
     /// What the user should know before running (see [`SweepSpec::warnings`]).
     pub warnings: Vec<String>,
-}
-
-/// The identity of a job: hex BLAKE3 of the model version and the canonical
-/// JSON of its parameters (struct field order is fixed; floats print in
-/// shortest round-trip form), truncated to 128 bits.
-pub fn job_id(params: &JobParams) -> String {
-    let mut h = blake3::Hasher::new();
-    h.update(format!("sweep-job/model-version={MODEL_VERSION}/").as_bytes());
-    h.update(&params.identity_bytes());
-    h.finalize().to_hex()[..32].to_string()
 }
 
 impl Campaign {
@@ -191,7 +182,7 @@ impl Campaign {
                     path: e.path.clone(),
                     message: format!("must be {}, got {}", e.expected, e.found),
                 })?;
-            let plan = PhasePlan::of(&params).map_err(|e| SpecError::Invalid {
+            let in_rate = |e: EngineError| SpecError::Invalid {
                 file: self.file.clone(),
                 path: format!("rates[{k}]"),
                 message: if variant.label.is_empty() {
@@ -199,10 +190,12 @@ impl Campaign {
                 } else {
                     format!("variant {:?}: {e}", variant.label)
                 },
-            })?;
-            let total_steps = plan.total_steps();
+            };
+            // The job's one validation: from here on its parameters are a ValidParams.
+            let params = ValidParams::new(params).map_err(|e| in_rate(e.into()))?;
+            let total_steps = PhasePlan::of(&params).map_err(in_rate)?.total_steps();
             jobs.push(Job {
-                id: job_id(&params),
+                id: params.job_id().to_string(),
                 variant: variant.label.clone(),
                 rate: rate.name.clone(),
                 seed,

@@ -11,7 +11,7 @@ use super::axes::{self, Axes, Scene, Variant};
 use crate::analysis::observables::{Observable, Tolerance};
 use crate::engine::params::{JobParams, ModelParams, Protocol};
 use crate::engine::sim::SnapshotRequest;
-use crate::engine::units::Units;
+use crate::engine::valid::{strain_per_step_for, time_step_s};
 
 /// A campaign as written in a spec file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -319,22 +319,42 @@ impl SweepSpec {
         Ok(spec)
     }
 
+    /// Check the whole spec; the first bad field is reported with its JSON
+    /// path. The scene goes through the engine's own checks (one probe job;
+    /// each variant's scene is checked where the axes expand); each job is
+    /// validated once more, with its rate and seed, when it is made.
     fn validate(&self, file: &Path) -> Result<(), SpecError> {
-        let invalid = |path: &str, message: String| SpecError::Invalid {
+        let invalid = |(path, message): (String, String)| SpecError::Invalid {
             file: file.to_path_buf(),
-            path: path.to_string(),
+            path,
             message,
         };
+        self.validate_scene().map_err(invalid)?;
+        let variants = self.variants().map_err(|e| invalid((e.path, e.message)))?;
+        self.validate_references(&variants).map_err(invalid)?;
+        self.validate_tolerances().map_err(invalid)?;
+        let mut names = std::collections::BTreeSet::new();
+        for (k, rate) in self.rates.iter().enumerate() {
+            if !rate.name.trim().is_empty() && !names.insert(rate.name.as_str()) {
+                return Err(invalid((
+                    format!("rates[{k}].name"),
+                    format!("must be unique, got {:?} twice", rate.name),
+                )));
+            }
+            validate_rate(k, rate, &variants).map_err(invalid)?;
+        }
+        Ok(())
+    }
+
+    /// The name, the presence of rates, and model, protocol and N through the
+    /// engine's checks.
+    fn validate_scene(&self) -> Result<(), Invalid> {
         if self.name.trim().is_empty() {
-            return Err(invalid("name", "must be a non-empty name, got \"\"".into()));
+            return Err(("name".into(), "must be a non-empty name, got \"\"".into()));
         }
         if self.rates.is_empty() {
-            return Err(invalid(
-                "rates",
-                "must list at least one rate, got []".into(),
-            ));
+            return Err(("rates".into(), "must list at least one rate, got []".into()));
         }
-        // Model, protocol and N: validated once through the engine's own checks.
         let probe = JobParams {
             model: self.model.clone(),
             protocol: self.protocol.clone(),
@@ -344,13 +364,16 @@ impl SweepSpec {
         };
         probe
             .validate()
-            .map_err(|e| invalid(&e.path, format!("must be {}, got {}", e.expected, e.found)))?;
-        let variants = self.variants().map_err(|e| invalid(&e.path, e.message))?;
+            .map_err(|e| (e.path, format!("must be {}, got {}", e.expected, e.found)))
+    }
+
+    /// `analysis.reference_rate` names a rate, `compare.reference` a variant.
+    fn validate_references(&self, variants: &[Variant]) -> Result<(), Invalid> {
         if let Some(r) = &self.analysis.reference_rate {
             if !self.rates.iter().any(|x| &x.name == r) {
                 let names: Vec<&str> = self.rates.iter().map(|x| x.name.as_str()).collect();
-                return Err(invalid(
-                    "analysis.reference_rate",
+                return Err((
+                    "analysis.reference_rate".into(),
                     format!(
                         "must name one of the rates ({}), got {r:?}",
                         names.join(", ")
@@ -362,8 +385,8 @@ impl SweepSpec {
             if !variants.iter().any(|v| &v.label == r) {
                 let labels: Vec<String> =
                     variants.iter().map(|v| format!("{:?}", v.label)).collect();
-                return Err(invalid(
-                    "compare.reference",
+                return Err((
+                    "compare.reference".into(),
                     format!(
                         "must name one of the variants ({}), got {r:?}",
                         labels.join(", ")
@@ -371,11 +394,16 @@ impl SweepSpec {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// Each of `compare.tolerances` names an observable and is positive.
+    fn validate_tolerances(&self) -> Result<(), Invalid> {
         for (name, value) in &self.compare.tolerances {
             let at = format!("compare.tolerances[{name:?}]");
             if Observable::parse(name).is_none() {
-                return Err(invalid(
-                    &at,
+                return Err((
+                    at,
                     format!(
                         "must be one of the observables ({}), got {name:?}",
                         Observable::names().join(", ")
@@ -383,137 +411,7 @@ impl SweepSpec {
                 ));
             }
             if !(*value > 0.0 && value.is_finite()) {
-                return Err(invalid(
-                    &at,
-                    format!("must be a tolerance > 0, got {value}"),
-                ));
-            }
-        }
-        let mut names = std::collections::BTreeSet::new();
-        for (k, rate) in self.rates.iter().enumerate() {
-            let at = |field: &str| format!("rates[{k}].{field}");
-            if rate.name.trim().is_empty() {
-                return Err(invalid(
-                    &at("name"),
-                    "must be a non-empty name, got \"\"".into(),
-                ));
-            }
-            if !names.insert(rate.name.as_str()) {
-                return Err(invalid(
-                    &at("name"),
-                    format!("must be unique, got {:?} twice", rate.name),
-                ));
-            }
-            match (rate.strain_per_step, rate.strain_rate_per_s) {
-                (Some(e), None) => {
-                    check_strain(e).map_err(|m| invalid(&at("strain_per_step"), m))?;
-                }
-                (None, Some(v)) => {
-                    if !(v > 0.0 && v.is_finite()) {
-                        return Err(invalid(
-                            &at("strain_rate_per_s"),
-                            format!("must be > 0 (1/s), got {v}"),
-                        ));
-                    }
-                    for variant in &variants {
-                        let e = strain_for_rate(v, &variant.scene);
-                        check_strain(e).map_err(|m| {
-                            let of = if variant.label.is_empty() {
-                                String::new()
-                            } else {
-                                format!(" in variant {:?}", variant.label)
-                            };
-                            invalid(
-                                &at("strain_rate_per_s"),
-                                format!("{m} (as strain per step{of})"),
-                            )
-                        })?;
-                    }
-                }
-                (Some(_), Some(_)) => {
-                    return Err(invalid(
-                        &at("strain_per_step"),
-                        "must be given alone: found both strain_per_step and strain_rate_per_s"
-                            .into(),
-                    ))
-                }
-                (None, None) => {
-                    return Err(invalid(
-                        &format!("rates[{k}]"),
-                        "must give strain_per_step or strain_rate_per_s, got neither".into(),
-                    ))
-                }
-            }
-            match &rate.seeds {
-                SeedSelection::Count(n) => {
-                    if *n == 0 || *n > MAX_SEEDS {
-                        return Err(invalid(
-                            &at("seeds"),
-                            format!(
-                                "must be a count in [1, {MAX_SEEDS}] or a list of seeds, got {n}"
-                            ),
-                        ));
-                    }
-                }
-                SeedSelection::List(list) => {
-                    if list.is_empty() || list.len() as u64 > MAX_SEEDS {
-                        return Err(invalid(
-                            &at("seeds"),
-                            format!("must list 1 to {MAX_SEEDS} seeds, got {}", list.len()),
-                        ));
-                    }
-                    let mut seen = std::collections::BTreeSet::new();
-                    for (m, s) in list.iter().enumerate() {
-                        if !seen.insert(s) {
-                            return Err(invalid(
-                                &format!("rates[{k}].seeds[{m}]"),
-                                format!("must be unique, got {s} twice"),
-                            ));
-                        }
-                    }
-                }
-                SeedSelection::Adaptive(a) => {
-                    let at = |field: &str| format!("rates[{k}].seeds.{field}");
-                    let observable = Observable::parse(&a.observable);
-                    match observable {
-                        Some(o) if o.per_job() => {}
-                        _ => {
-                            return Err(invalid(
-                                &at("observable"),
-                                format!(
-                                    "must be a per-job observable ({}), got {:?}",
-                                    Observable::per_job_names().join(", "),
-                                    a.observable
-                                ),
-                            ))
-                        }
-                    }
-                    if !(a.until_sem_mpa > 0.0 && a.until_sem_mpa.is_finite()) {
-                        return Err(invalid(
-                            &at("until_sem_mpa"),
-                            format!(
-                                "must be a standard error > 0 (in {}), got {}",
-                                observable.map_or("", |o| o.unit()),
-                                a.until_sem_mpa
-                            ),
-                        ));
-                    }
-                    if a.min < 2 || a.min > MAX_SEEDS {
-                        return Err(invalid(
-                            &at("min"),
-                            format!("must be in [2, {MAX_SEEDS}] (a standard error needs two seeds), got {}", a.min),
-                        ));
-                    }
-                    if a.max < a.min || a.max > MAX_SEEDS {
-                        return Err(invalid(
-                            &at("max"),
-                            format!("must be in [min = {}, {MAX_SEEDS}], got {}", a.min, a.max),
-                        ));
-                    }
-                    if a.batch == Some(0) {
-                        return Err(invalid(&at("batch"), "must be at least 1, got 0".into()));
-                    }
-                }
+                return Err((at, format!("must be a tolerance > 0, got {value}")));
             }
         }
         Ok(())
@@ -590,10 +488,140 @@ impl SweepSpec {
     }
 }
 
+/// A spec error before it is given its file: the JSON path and the message.
+type Invalid = (String, String);
+
+/// One rate: its name, its strain (per step, or per second in every
+/// variant's time step) and its seeds.
+fn validate_rate(k: usize, rate: &RateSpec, variants: &[Variant]) -> Result<(), Invalid> {
+    let at = |field: &str| format!("rates[{k}].{field}");
+    if rate.name.trim().is_empty() {
+        return Err((at("name"), "must be a non-empty name, got \"\"".into()));
+    }
+    match (rate.strain_per_step, rate.strain_rate_per_s) {
+        (Some(e), None) => check_strain(e).map_err(|m| (at("strain_per_step"), m))?,
+        (None, Some(v)) => {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err((
+                    at("strain_rate_per_s"),
+                    format!("must be > 0 (1/s), got {v}"),
+                ));
+            }
+            for variant in variants {
+                check_strain(strain_for_rate(v, &variant.scene)).map_err(|m| {
+                    let of = if variant.label.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" in variant {:?}", variant.label)
+                    };
+                    (
+                        at("strain_rate_per_s"),
+                        format!("{m} (as strain per step{of})"),
+                    )
+                })?;
+            }
+        }
+        (Some(_), Some(_)) => {
+            return Err((
+                at("strain_per_step"),
+                "must be given alone: found both strain_per_step and strain_rate_per_s".into(),
+            ))
+        }
+        (None, None) => {
+            return Err((
+                format!("rates[{k}]"),
+                "must give strain_per_step or strain_rate_per_s, got neither".into(),
+            ))
+        }
+    }
+    validate_seeds(k, &rate.seeds)
+}
+
+/// A rate's seeds: a count, a list without repeats, or an adaptive rule.
+fn validate_seeds(k: usize, seeds: &SeedSelection) -> Result<(), Invalid> {
+    let at = |field: &str| format!("rates[{k}].{field}");
+    match seeds {
+        SeedSelection::Count(n) => {
+            if *n == 0 || *n > MAX_SEEDS {
+                return Err((
+                    at("seeds"),
+                    format!("must be a count in [1, {MAX_SEEDS}] or a list of seeds, got {n}"),
+                ));
+            }
+        }
+        SeedSelection::List(list) => {
+            if list.is_empty() || list.len() as u64 > MAX_SEEDS {
+                return Err((
+                    at("seeds"),
+                    format!("must list 1 to {MAX_SEEDS} seeds, got {}", list.len()),
+                ));
+            }
+            let mut seen = std::collections::BTreeSet::new();
+            for (m, s) in list.iter().enumerate() {
+                if !seen.insert(s) {
+                    return Err((
+                        format!("rates[{k}].seeds[{m}]"),
+                        format!("must be unique, got {s} twice"),
+                    ));
+                }
+            }
+        }
+        SeedSelection::Adaptive(a) => validate_adaptive(k, a)?,
+    }
+    Ok(())
+}
+
+/// An adaptive rule: a per-job observable, a positive target, 2 ≤ min ≤ max.
+fn validate_adaptive(k: usize, a: &AdaptiveSeeds) -> Result<(), Invalid> {
+    let at = |field: &str| format!("rates[{k}].seeds.{field}");
+    let observable = Observable::parse(&a.observable);
+    if !observable.is_some_and(|o| o.per_job()) {
+        return Err((
+            at("observable"),
+            format!(
+                "must be a per-job observable ({}), got {:?}",
+                Observable::per_job_names().join(", "),
+                a.observable
+            ),
+        ));
+    }
+    if !(a.until_sem_mpa > 0.0 && a.until_sem_mpa.is_finite()) {
+        return Err((
+            at("until_sem_mpa"),
+            format!(
+                "must be a standard error > 0 (in {}), got {}",
+                observable.map_or("", |o| o.unit()),
+                a.until_sem_mpa
+            ),
+        ));
+    }
+    if a.min < 2 || a.min > MAX_SEEDS {
+        return Err((
+            at("min"),
+            format!(
+                "must be in [2, {MAX_SEEDS}] (a standard error needs two seeds), got {}",
+                a.min
+            ),
+        ));
+    }
+    if a.max < a.min || a.max > MAX_SEEDS {
+        return Err((
+            at("max"),
+            format!("must be in [min = {}, {MAX_SEEDS}], got {}", a.min, a.max),
+        ));
+    }
+    if a.batch == Some(0) {
+        return Err((at("batch"), "must be at least 1, got 0".into()));
+    }
+    Ok(())
+}
+
 /// Strain per step ε of a strain rate v (1/s) in a scene: v = 2ε/dt.
 pub fn strain_for_rate(rate_per_s: f64, scene: &Scene) -> f64 {
-    let dt_s = scene.protocol.dt_factor * Units::of(&scene.model.material).time_s;
-    0.5 * rate_per_s * dt_s
+    strain_per_step_for(
+        rate_per_s,
+        time_step_s(&scene.protocol, &scene.model.material),
+    )
 }
 
 /// The tolerance of an observable: the spec's, else the observable's default.
@@ -606,15 +634,10 @@ pub fn tolerance_of(spec: &CompareDefaults, observable: Observable) -> Tolerance
         .unwrap_or_else(|| observable.default_tolerance())
 }
 
+/// A strain per step checked by the engine's own bound, as a spec's message.
 fn check_strain(e: f64) -> Result<(), String> {
-    if crate::engine::params::strain_in_range(e) {
-        Ok(())
-    } else {
-        Err(format!(
-            "must be in (0, {:e}), got {e}",
-            crate::engine::params::MAX_STRAIN_PER_STEP
-        ))
-    }
+    crate::engine::params::check_strain_per_step(e)
+        .map_err(|e| format!("must be {}, got {}", e.expected, e.found))
 }
 
 /// serde_json appends " at line L column C"; the spec errors say it their own way.

@@ -7,7 +7,7 @@
 
 use super::{Simulation, State};
 use crate::engine::ledger::Ledger;
-use crate::engine::params::JobParams;
+use crate::engine::valid::IntoValid;
 use crate::engine::EngineError;
 
 /// Magic bytes and format version at the start of a checkpoint.
@@ -24,7 +24,7 @@ impl Simulation {
     pub fn checkpoint(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(64 + 200 * self.state.x.len());
         out.extend_from_slice(MAGIC);
-        out.extend_from_slice(params_hash(&self.params).as_bytes());
+        out.extend_from_slice(self.params.checkpoint_guard().as_bytes());
         let config = bincode::config::standard();
         let body = bincode::serde::encode_to_vec(&self.state, config).expect("state serialises");
         out.extend_from_slice(&body);
@@ -34,8 +34,11 @@ impl Simulation {
         out
     }
 
-    /// Continue a job from a checkpoint made with the same parameters.
-    pub fn restore(params: &JobParams, bytes: &[u8]) -> Result<Self, EngineError> {
+    /// Continue a job from a checkpoint made with the same parameters (a
+    /// [`ValidParams`](crate::engine::ValidParams), or a `&JobParams`
+    /// validated here).
+    pub fn restore<'a>(params: impl IntoValid<'a>, bytes: &[u8]) -> Result<Self, EngineError> {
+        let params = params.into_valid()?;
         let bad = |why: &str| EngineError::Checkpoint(why.to_string());
         let corrupt = |e: bincode::error::DecodeError| {
             EngineError::Checkpoint(format!("corrupt checkpoint: {e}"))
@@ -48,7 +51,7 @@ impl Simulation {
             m if m == MAGIC_WITHOUT_LEDGER => false,
             _ => return Err(bad("not a sweep checkpoint (bad magic)")),
         };
-        if bytes[HASH_AT..BODY_AT] != *params_hash(params).as_bytes() {
+        if bytes[HASH_AT..BODY_AT] != *params.checkpoint_guard().as_bytes() {
             return Err(bad("checkpoint belongs to other parameters"));
         }
         let config = bincode::config::standard();
@@ -85,7 +88,7 @@ impl Simulation {
                 "corrupt checkpoint: arrays do not match the particle count",
             ));
         }
-        let mut sim = Self::assemble(params, state)?;
+        let mut sim = Self::assemble(&params, state)?;
         sim.ledger = match ledger {
             Some(ledger) => ledger,
             None => {
@@ -105,9 +108,4 @@ impl Simulation {
             .expect("state serialises");
         blake3::hash(&body).to_hex().to_string()
     }
-}
-
-/// Hash of a job's parameters (the identity bytes of `JobParams`).
-pub fn params_hash(params: &JobParams) -> blake3::Hash {
-    blake3::hash(&params.identity_bytes())
 }

@@ -7,7 +7,6 @@ mod plan;
 mod probes;
 mod snapshots;
 
-pub use checkpoint::params_hash;
 pub use contacts::PairForce;
 pub use plan::PhasePlan;
 pub use snapshots::{LogTimes, SnapshotCursor, SnapshotPoint, SnapshotRequest, MAX_SNAPSHOTS};
@@ -24,6 +23,7 @@ use super::observe::{BlockAccumulator, Sample, StepObservables};
 use super::params::{InitialStructure, JobParams};
 use super::schedule::{self, Phase};
 use super::units::Units;
+use super::valid::{IntoValid, ValidParams};
 use super::EngineError;
 
 /// Moment of inertia of a sphere about a diameter, J = m d²/10, reduced units.
@@ -131,9 +131,8 @@ pub const CHUNK_PARTICLE_STEPS: u64 = 2_000_000;
 /// One job of the protocol: parameters, coefficients, state and scratch.
 #[derive(Clone, Debug)]
 pub struct Simulation {
-    params: JobParams,
+    params: ValidParams,
     coefficients: Coefficients,
-    units: Units,
     /// Time step in T.
     dt: f64,
     /// Verlet-list range: interaction cutoff + skin.
@@ -150,10 +149,11 @@ pub struct Simulation {
 }
 
 impl Simulation {
-    /// A job from its parameters: validate, grow the initial structure, build
-    /// the neighbour list and evaluate the initial forces.
-    pub fn new(params: &JobParams) -> Result<Self, EngineError> {
-        params.validate()?;
+    /// A job from its parameters (a [`ValidParams`], or a `&JobParams`
+    /// validated here): grow the initial structure, build the neighbour list
+    /// and evaluate the initial forces.
+    pub fn new<'a>(params: impl IntoValid<'a>) -> Result<Self, EngineError> {
+        let params = params.into_valid()?;
         if let InitialStructure::File(f) = &params.protocol.initial_structure {
             let Some(structure) = &f.loaded else {
                 return Err(EngineError::Structure(format!(
@@ -161,7 +161,7 @@ impl Simulation {
                     f.path
                 )));
             };
-            return Self::start(params, Structure::clone(structure));
+            return Self::start(&params, Structure::clone(structure));
         }
         let coefficients = Coefficients::new(&params.model);
         let side = schedule::side_for_density(params.particles, params.protocol.initial_density);
@@ -173,21 +173,22 @@ impl Simulation {
             bond_distance,
             params.seed,
         )?;
-        Self::start(params, Structure::at_rest(x, y, side))
+        Self::start(&params, Structure::at_rest(x, y, side))
     }
 
     /// A job that starts from a given structure instead of growing one; the
-    /// protocol's initial density is replaced by that of `structure.side`.
+    /// protocol's initial density is replaced by that of `structure.side`,
+    /// and the parameters so changed are validated (once: the set given is
+    /// not a job's until its density is the structure's).
     pub fn with_structure(params: &JobParams, structure: Structure) -> Result<Self, EngineError> {
         let n = structure.x.len();
         let mut params = params.clone();
         params.protocol.initial_density = schedule::density_of(n, structure.side);
-        params.validate()?;
-        Self::start(&params, structure)
+        Self::start(&ValidParams::new(params)?, structure)
     }
 
     /// Put a structure of validated parameters into a fresh state.
-    fn start(params: &JobParams, structure: Structure) -> Result<Self, EngineError> {
+    fn start(params: &ValidParams, structure: Structure) -> Result<Self, EngineError> {
         let n = structure.x.len();
         if n != params.particles
             || [&structure.y, &structure.vx, &structure.vy, &structure.omega]
@@ -243,16 +244,14 @@ impl Simulation {
     }
 
     /// Coefficients, phase plan and checks derived from the parameters, around a state.
-    fn assemble(params: &JobParams, state: State) -> Result<Self, EngineError> {
+    fn assemble(params: &ValidParams, state: State) -> Result<Self, EngineError> {
         let coefficients = Coefficients::new(&params.model);
-        let units = Units::of(&params.model.material);
         let plan = PhasePlan::new(params, state.initial_side)?;
         let dt = params.protocol.dt_factor;
         let list_range = coefficients.cutoff + params.protocol.skin_d;
         Ok(Simulation {
             params: params.clone(),
             coefficients,
-            units,
             dt,
             list_range,
             plan,
@@ -264,7 +263,9 @@ impl Simulation {
         })
     }
 
-    pub fn params(&self) -> &JobParams {
+    /// The job's parameters, as validated (with the derived dt in seconds,
+    /// strain rate and identity).
+    pub fn params(&self) -> &ValidParams {
         &self.params
     }
 
@@ -273,7 +274,7 @@ impl Simulation {
     }
 
     pub fn units(&self) -> &Units {
-        &self.units
+        self.params.units()
     }
 
     pub fn plan(&self) -> &PhasePlan {
@@ -328,7 +329,7 @@ impl Simulation {
         request.points(
             &self.plan,
             self.state.x.len(),
-            self.dt * self.units.time_ns(),
+            self.dt * self.params.units().time_ns(),
         )
     }
 
@@ -453,11 +454,11 @@ impl Simulation {
 
         let st = &self.state;
         if self.plan.grid(st.phase).get(st.next_sample) == Some(&st.phase_step) {
-            let ledger = self.ledger.sample(&self.held(), &self.units);
+            let ledger = self.ledger.sample(&self.held(), self.params.units());
             let st = &mut self.state;
-            let mut sample = st
-                .block
-                .take(st.step, st.phase, st.phase_start_time, &self.units);
+            let mut sample =
+                st.block
+                    .take(st.step, st.phase, st.phase_start_time, self.params.units());
             sample.ledger = ledger;
             samples.push(sample);
             st.next_sample += 1;

@@ -3,9 +3,8 @@
 //! the campaign planner and the runner).
 
 use crate::engine::contact::Coefficients;
-use crate::engine::params::JobParams;
 use crate::engine::schedule::{self, CompressionSchedule, Phase};
-use crate::engine::units::Units;
+use crate::engine::valid::ValidParams;
 use crate::engine::EngineError;
 
 /// Step counts and sampling grids of the three phases.
@@ -21,12 +20,11 @@ pub struct PhasePlan {
 impl PhasePlan {
     /// The plan of a job of validated parameters starting from a cell of side
     /// `initial_side`; refuses a cell too small for the neighbour search.
-    pub fn new(params: &JobParams, initial_side: f64) -> Result<Self, EngineError> {
+    pub fn new(params: &ValidParams, initial_side: f64) -> Result<Self, EngineError> {
         let n = params.particles;
         let coefficients = Coefficients::new(&params.model);
-        let units = Units::of(&params.model.material);
         let p = &params.protocol;
-        let dt_ns = p.dt_factor * units.time_ns();
+        let dt_ns = p.dt_factor * params.units().time_ns();
         let list_range = coefficients.cutoff + p.skin_d;
         let final_side = schedule::side_for_density(n, p.target_density);
         if final_side >= initial_side {
@@ -63,8 +61,7 @@ impl PhasePlan {
     }
 
     /// The plan of a job grown at the protocol's initial density.
-    pub fn of(params: &JobParams) -> Result<Self, EngineError> {
-        params.validate()?;
+    pub fn of(params: &ValidParams) -> Result<Self, EngineError> {
         let side = schedule::side_for_density(params.particles, params.protocol.initial_density);
         Self::new(params, side)
     }

@@ -211,7 +211,10 @@ mod tests {
         p.particles = 100;
         p.protocol.pre_relax_ns = 0.1;
         p.protocol.post_relax_ns = 1.0;
-        (PhasePlan::of(&p).unwrap(), p)
+        (
+            PhasePlan::of(&crate::engine::ValidParams::new(p.clone()).unwrap()).unwrap(),
+            p,
+        )
     }
 
     #[test]
