@@ -5,7 +5,7 @@ use plotters::style::{Color, RGBColor, BLACK};
 
 use super::render::{sci, Axis, Figure, Layer, Panel, Stroke};
 use super::{grid, with_bootstrap, Context};
-use crate::analysis::{DynamicPressure, DYNAMIC_DENSITIES};
+use crate::analysis::{AnalysisReport, DynamicPressure, RateLaw, DYNAMIC_DENSITIES};
 
 /// One colour per density, light to dark.
 const DENSITY_COLORS: [RGBColor; 4] = [
@@ -34,26 +34,12 @@ pub(crate) fn groups(dynamic: &[DynamicPressure]) -> Vec<(f64, Vec<&DynamicPress
     out
 }
 
+/// Figure 4: the data and the model at each density against the strain rate.
 pub(crate) fn figure(ctx: &Context) -> Figure {
     let r = ctx.report;
     let mut notes = Vec::new();
     let mut missing = Vec::new();
-    let rates: Vec<f64> = r
-        .rates
-        .iter()
-        .filter(|x| x.jobs_done > 0 && x.strain_rate_per_s > 0.0)
-        .map(|x| x.strain_rate_per_s)
-        .collect();
-    let (v_lo, v_hi) = rates
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let (v_lo, v_hi) = if v_lo.is_finite() {
-        (v_lo / 2.0, v_hi * 2.0)
-    } else {
-        (1e4, 1e9)
-    };
+    let (v_lo, v_hi) = strain_rate_range(r);
     let mut panel = Panel::new(
         Axis::log("strain rate v (s⁻¹)").with_range(v_lo, v_hi),
         Axis::linear("p(ρ, v) − p_stat(ρ) (MPa)").with_zero(),
@@ -69,13 +55,9 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     );
     match &r.rate_law {
         Some(l) if !l.dynamic.is_empty() => {
-            let alpha = l.law.alpha;
-            let beta = l.stage1.beta;
-            let rho0 = r.initial_density;
-            let v_ref = l.reference_strain_rate_per_s;
             title = format!(
                 "p − p_stat = k_v v^α (ρ−ρ₀)^β against strain rate: α = {}{} — campaign {}",
-                with_bootstrap(alpha, l.law.alpha_err, l.alpha_bootstrap_err),
+                with_bootstrap(l.law.alpha, l.law.alpha_err, l.alpha_bootstrap_err),
                 if l.law.alpha_fixed { " (fixed)" } else { "" },
                 r.campaign
             );
@@ -85,66 +67,9 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
                     missing.push(format!("no rate reaches density {target:.2}"));
                     continue;
                 }
-                let color = DENSITY_COLORS[k % DENSITY_COLORS.len()];
-                // Densities side by side at each rate (up to ±4 % in v), so their error bars do not overlap.
-                let shift = 10f64.powf(0.012 * (k as f64 - 1.5));
-                let rho = entries.iter().map(|d| d.density).sum::<f64>() / entries.len() as f64;
-                let label = if (rho - target).abs() > 1e-6 {
-                    format!("ρ = {rho:.3} (for {target:.2}; the curves end there)")
-                } else {
-                    format!("ρ = {rho:.2}")
-                };
-                panel.push(Layer::ErrorBars {
-                    bars: entries
-                        .iter()
-                        .filter(|d| d.data_err.is_finite())
-                        .map(|d| {
-                            (
-                                d.strain_rate_per_s * shift,
-                                d.data_mpa,
-                                d.data_mpa - d.data_err,
-                                d.data_mpa + d.data_err,
-                            )
-                        })
-                        .collect(),
-                    color: color.mix(0.8),
-                });
-                panel.push(Layer::points(
-                    entries
-                        .iter()
-                        .map(|d| (d.strain_rate_per_s * shift, d.data_mpa))
-                        .collect(),
-                    color,
-                    6,
-                    Some(label),
-                ));
-                let x = (rho - rho0).powf(beta);
-                let model = vs
-                    .iter()
-                    .map(|&v| (v, l.law.big_k * (v / v_ref).powf(alpha) * x))
-                    .collect();
-                panel.push(Layer::guide(model, Stroke::solid(color, 2), None));
+                density_series(&mut panel, l, r.initial_density, &vs, k, target, &entries);
             }
-            panel.push(Layer::guide(
-                Vec::new(),
-                Stroke::solid(BLACK, 2),
-                Some(format!(
-                    "lines: model, k_v = {} MPa s^α, β = {:.3}",
-                    sci(l.k_v, 3),
-                    beta
-                )),
-            ));
-            panel.push(Layer::VLine {
-                x: v_ref,
-                stroke: Stroke::dashed(RGBColor(120, 120, 120), 1),
-            });
-            notes.push(format!(
-                "static curve p_stat(ρ) = p(ρ, {}) + c₀(ρ−ρ₀)^β; dashed vertical line: the reference rate {} (v = {} s⁻¹); \
-                 the densities' points are set up to ±4 % apart in v so that their error bars do not overlap",
-                l.reference,
-                l.reference,
-                sci(v_ref, 3)
-            ));
+            model_key_and_reference(&mut panel, l, &mut notes);
         }
         Some(_) => {
             panel.message = Some("the rate law has no dynamic-pressure points".into());
@@ -159,4 +84,105 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     fig.missing = missing;
     fig.notes = notes;
     fig
+}
+
+/// The x range: the strain rates with finished jobs, a factor 2 beyond each
+/// end (10⁴ to 10⁹ s⁻¹ without any).
+fn strain_rate_range(r: &AnalysisReport) -> (f64, f64) {
+    let rates: Vec<f64> = r
+        .rates
+        .iter()
+        .filter(|x| x.jobs_done > 0 && x.strain_rate_per_s > 0.0)
+        .map(|x| x.strain_rate_per_s)
+        .collect();
+    let (v_lo, v_hi) = rates
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if v_lo.is_finite() {
+        (v_lo / 2.0, v_hi * 2.0)
+    } else {
+        (1e4, 1e9)
+    }
+}
+
+/// The `k`th density's series (near `target`): its data with error bars,
+/// set a little apart in v from the other densities', and the model over
+/// the strain rates `vs`.
+fn density_series(
+    panel: &mut Panel,
+    l: &RateLaw,
+    rho0: f64,
+    vs: &[f64],
+    k: usize,
+    target: f64,
+    entries: &[&DynamicPressure],
+) {
+    let color = DENSITY_COLORS[k % DENSITY_COLORS.len()];
+    // Densities side by side at each rate (up to ±4 % in v), so their error bars do not overlap.
+    let shift = 10f64.powf(0.012 * (k as f64 - 1.5));
+    let rho = entries.iter().map(|d| d.density).sum::<f64>() / entries.len() as f64;
+    let label = if (rho - target).abs() > 1e-6 {
+        format!("ρ = {rho:.3} (for {target:.2}; the curves end there)")
+    } else {
+        format!("ρ = {rho:.2}")
+    };
+    panel.push(Layer::ErrorBars {
+        bars: entries
+            .iter()
+            .filter(|d| d.data_err.is_finite())
+            .map(|d| {
+                (
+                    d.strain_rate_per_s * shift,
+                    d.data_mpa,
+                    d.data_mpa - d.data_err,
+                    d.data_mpa + d.data_err,
+                )
+            })
+            .collect(),
+        color: color.mix(0.8),
+    });
+    panel.push(Layer::points(
+        entries
+            .iter()
+            .map(|d| (d.strain_rate_per_s * shift, d.data_mpa))
+            .collect(),
+        color,
+        6,
+        Some(label),
+    ));
+    let x = (rho - rho0).powf(l.stage1.beta);
+    let v_ref = l.reference_strain_rate_per_s;
+    let model = vs
+        .iter()
+        .map(|&v| (v, l.law.big_k * (v / v_ref).powf(l.law.alpha) * x))
+        .collect();
+    panel.push(Layer::guide(model, Stroke::solid(color, 2), None));
+}
+
+/// The legend entry of the model lines, the reference rate as a dashed
+/// vertical line, and the note that says how to read them.
+fn model_key_and_reference(panel: &mut Panel, l: &RateLaw, notes: &mut Vec<String>) {
+    let v_ref = l.reference_strain_rate_per_s;
+    panel.push(Layer::guide(
+        Vec::new(),
+        Stroke::solid(BLACK, 2),
+        Some(format!(
+            "lines: model, k_v = {} MPa s^α, β = {:.3}",
+            sci(l.k_v, 3),
+            l.stage1.beta
+        )),
+    ));
+    panel.push(Layer::VLine {
+        x: v_ref,
+        stroke: Stroke::dashed(RGBColor(120, 120, 120), 1),
+    });
+    notes.push(format!(
+        "static curve p_stat(ρ) = p(ρ, {}) + c₀(ρ−ρ₀)^β; dashed vertical line: the reference rate {} (v = {} s⁻¹); \
+         the densities' points are set up to ±4 % apart in v so that their error bars do not overlap",
+        l.reference,
+        l.reference,
+        sci(v_ref, 3)
+    ));
 }
