@@ -47,6 +47,7 @@ fn band(c: &EnsembleCurve) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
+/// Figure 2: the full-range panel and the zoom on the low pressures.
 pub(crate) fn figure(ctx: &Context) -> Figure {
     let r = ctx.report;
     let mut notes = Vec::new();
@@ -55,10 +56,60 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     let rho0 = r.initial_density;
     let mut x_hi = r.target_density + 0.005;
 
+    let (mut layers, (p_min, p_max)) = curve_layers(ctx, &chosen, &mut missing);
+    match &r.asymptote {
+        Some(a) => {
+            let reach = asymptote_layers(ctx, a, &chosen, p_max, &mut layers, &mut notes);
+            x_hi = x_hi.max(reach);
+        }
+        None => {
+            missing.push(ctx.missing("asymptote not computed", "asymptote"));
+        }
+    }
+    for c in &chosen {
+        notes.extend(
+            ctx.notes_about(&[&format!("{}: ", c.rate)])
+                .into_iter()
+                .filter(|n| n.contains("partial")),
+        );
+    }
+
+    let has_data = p_max.is_finite();
+    let p_max = if has_data { p_max } else { 1.0 };
+    let x_axis = || Axis::linear("density ρ").with_range(rho0, x_hi);
+    let mut main = Panel::new(
+        x_axis(),
+        Axis::linear("pressure p (MPa)").with_range(p_min.min(0.0) - 0.02 * p_max, 1.12 * p_max),
+    );
+    main.caption = Some("full range".into());
+    main.layers = layers.clone();
+    let mut zoom = zoom_panel(&chosen, layers, (rho0, x_hi), p_max);
+    if !has_data {
+        main.message = Some("no densification curve in the report".into());
+        zoom.message = Some("no data".into());
+    }
+    let mut fig = Figure::new(
+        format!("Densification p(ρ) — campaign {}", r.campaign),
+        vec![main, zoom],
+    );
+    fig.widths = vec![0.58, 0.42];
+    fig.missing = missing;
+    fig.notes = notes;
+    fig
+}
+
+/// Each chosen rate's ±s.e.m. band and mean curve (a note in `missing` where
+/// a rate has one run, so no band), and the pressures they span: (the
+/// lowest, at most 0; the highest, −∞ without data).
+fn curve_layers(
+    ctx: &Context,
+    chosen: &[&EnsembleCurve],
+    missing: &mut Vec<String>,
+) -> (Vec<Layer>, (f64, f64)) {
     let mut layers = Vec::new();
     let mut p_max = f64::NEG_INFINITY;
     let mut p_min: f64 = 0.0;
-    for c in &chosen {
+    for c in chosen {
         let color = ctx.color(&c.rate);
         let b = band(c);
         if b.is_empty() {
@@ -87,34 +138,18 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
             )),
         ));
     }
-    match &r.asymptote {
-        Some(a) => {
-            let reach = asymptote_layers(ctx, a, &chosen, p_max, &mut layers, &mut notes);
-            x_hi = x_hi.max(reach);
-        }
-        None => {
-            missing.push(ctx.missing("asymptote not computed", "asymptote"));
-        }
-    }
-    for c in &chosen {
-        notes.extend(
-            ctx.notes_about(&[&format!("{}: ", c.rate)])
-                .into_iter()
-                .filter(|n| n.contains("partial")),
-        );
-    }
+    (layers, (p_min, p_max))
+}
 
-    let has_data = p_max.is_finite();
-    let p_max = if has_data { p_max } else { 1.0 };
-    let x_axis = || Axis::linear("density ρ").with_range(rho0, x_hi);
-    let mut main = Panel::new(
-        x_axis(),
-        Axis::linear("pressure p (MPa)").with_range(p_min.min(0.0) - 0.02 * p_max, 1.12 * p_max),
-    );
-    main.caption = Some("full range".into());
-    main.layers = layers.clone();
-
-    // Zoom: the densities where some curve is still below ZOOM × the maximum.
+/// The zoom panel: the same layers without legend entries, from ρ₀ over the
+/// densities where some curve is still below [`ZOOM`] × `p_max` (and a
+/// little beyond, up to the full panel's end `x_hi` at most).
+fn zoom_panel(
+    chosen: &[&EnsembleCurve],
+    layers: Vec<Layer>,
+    (rho0, x_hi): (f64, f64),
+    p_max: f64,
+) -> Panel {
     let limit = ZOOM * p_max;
     let rho_z = chosen
         .iter()
@@ -154,18 +189,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
             l
         })
         .collect();
-    if !has_data {
-        main.message = Some("no densification curve in the report".into());
-        zoom.message = Some("no data".into());
-    }
-    let mut fig = Figure::new(
-        format!("Densification p(ρ) — campaign {}", r.campaign),
-        vec![main, zoom],
-    );
-    fig.widths = vec![0.58, 0.42];
-    fig.missing = missing;
-    fig.notes = notes;
-    fig
+    zoom
 }
 
 /// The asymptote, each chosen rate's density error at its highest pressure

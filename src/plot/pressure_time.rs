@@ -163,32 +163,39 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
     } else {
         missing.push(format!("{}: a single run, so no ensemble mean", rate.name));
     }
-    let reference = rate.jobs.iter().rev().max_by_key(|j| j.timeline.len());
-    if let Some(j) = reference {
-        for (phase, a, b) in phase_spans(&j.timeline) {
-            let Some(&(_, name, c, alpha)) = PHASES.iter().find(|p| p.0 == phase) else {
-                continue;
-            };
-            panel.push(Layer::Span {
-                x0: a,
-                x1: b,
-                color: c.mix(alpha),
-                text: Some(name.to_string()),
-                label: Some(name.to_string()),
-            });
-            if a > 0.0 {
-                panel.push(Layer::VLine {
-                    x: a,
-                    stroke: Stroke::dashed(RGBColor(110, 110, 110), 1),
-                });
-            }
-        }
-    }
+    phase_layers(&mut panel, rate);
     notes.extend(ctx.notes_about(&[&format!("{}:", rate.name)]));
     let mut fig = Figure::new(title, vec![panel]);
     fig.missing = missing;
     fig.notes = notes;
     fig
+}
+
+/// The phases of the rate's longest run as shaded strips with their names,
+/// a dashed line where each after the first begins.
+fn phase_layers(panel: &mut Panel, rate: &RateData) {
+    let reference = rate.jobs.iter().rev().max_by_key(|j| j.timeline.len());
+    let Some(j) = reference else {
+        return;
+    };
+    for (phase, a, b) in phase_spans(&j.timeline) {
+        let Some(&(_, name, c, alpha)) = PHASES.iter().find(|p| p.0 == phase) else {
+            continue;
+        };
+        panel.push(Layer::Span {
+            x0: a,
+            x1: b,
+            color: c.mix(alpha),
+            text: Some(name.to_string()),
+            label: Some(name.to_string()),
+        });
+        if a > 0.0 {
+            panel.push(Layer::VLine {
+                x: a,
+                stroke: Stroke::dashed(RGBColor(110, 110, 110), 1),
+            });
+        }
+    }
 }
 
 #[cfg(test)]
