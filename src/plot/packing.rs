@@ -226,6 +226,9 @@ pub fn clip_segment(p: (f64, f64), q: (f64, f64), side: f64) -> Option<((f64, f6
     ))
 }
 
+/// The error of drawing on a backend.
+type DrawResult<T, DB> = Result<T, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
 /// Draw a snapshot into `area` (of `frame`'s size). The colour scale spans
 /// `range` (default: the snapshot's own values), so that the frames of an
 /// animation share one. Returns the number of disk images drawn.
@@ -235,19 +238,40 @@ pub fn draw<DB: DrawingBackend>(
     s: &Snapshot,
     options: &PictureOptions,
     range: Option<(f64, f64)>,
-) -> Result<usize, DrawingAreaErrorKind<DB::ErrorType>> {
+) -> DrawResult<usize, DB> {
     area.fill(&BACKGROUND)?;
-    let side = s.side_m;
-    let scale = frame.cell_px as f64 / side;
     let values = options.colour_by.values(s);
     let (lo, hi) = range.unwrap_or_else(|| value_range(&values));
     let colour = |k: usize| match values.get(k) {
         Some(v) => colour_map((v - lo) / (hi - lo)),
         None => DISK_GREY,
     };
-    let outline_px = (frame.cell_px / 600).max(1) as u32;
+    let images = draw_disks(area, frame, s, &colour)?;
+    if options.force_chains {
+        draw_force_chains(area, frame, s)?;
+    }
+    if options.bonds {
+        draw_bonds(area, frame, s)?;
+    }
+    draw_cell_border(area, frame)?;
+    draw_title(area, frame, s)?;
+    if !values.is_empty() {
+        draw_colour_bar(area, frame, &values, (lo, hi), options.colour_by)?;
+    }
+    Ok(images)
+}
 
-    // Disks, every image that reaches into the cell.
+/// Every image of every disk that reaches into the cell, filled with its
+/// particle's colour and outlined; returns how many were drawn.
+fn draw_disks<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    s: &Snapshot,
+    colour: &dyn Fn(usize) -> RGBColor,
+) -> DrawResult<usize, DB> {
+    let side = s.side_m;
+    let scale = frame.cell_px as f64 / side;
+    let outline_px = (frame.cell_px / 600).max(1) as u32;
     let mut images = 0;
     for (k, p) in s.particles.iter().enumerate() {
         let radius_m = 0.5 * s.diameter_m;
@@ -263,66 +287,99 @@ pub fn draw<DB: DrawingBackend>(
             images += 1;
         }
     }
+    Ok(images)
+}
 
-    // Contact lines through every image of the segment that crosses the cell.
-    let segments = |c: &crate::snapshot::Contact| {
-        let (pi, pj) = (&s.particles[c.i], &s.particles[c.j]);
-        let p = (pi.x_m, pi.y_m);
-        let q = (
-            pj.x_m + c.shift_x as f64 * side,
-            pj.y_m + c.shift_y as f64 * side,
-        );
-        let mut out = Vec::new();
-        for a in -1..=1 {
-            for b in -1..=1 {
-                let (ox, oy) = (a as f64 * side, b as f64 * side);
-                if let Some(seg) = clip_segment((p.0 + ox, p.1 + oy), (q.0 + ox, q.1 + oy), side) {
-                    out.push(((p.0 + ox, p.1 + oy), (q.0 + ox, q.1 + oy), seg));
-                }
-            }
-        }
-        out
-    };
-    if options.force_chains {
-        let largest = s
-            .contacts
-            .iter()
-            .map(|c| c.normal_n.abs())
-            .fold(0.0, f64::max);
-        // The strongest chain is a fifth of a diameter wide.
-        let widest = (s.diameter_m * scale / 5.0).max(1.0);
-        for c in s.contacts.iter().filter(|c| c.normal_n != 0.0) {
-            let w = widest * c.normal_n.abs() / largest;
-            // Widths are whole pixels: below one, a one-pixel line as opaque as it is wide.
-            let base = if c.normal_n > 0.0 { CHAIN } else { TENSION };
-            let style = if w < 1.0 {
-                base.mix(w).stroke_width(1)
-            } else {
-                base.stroke_width(w.round() as u32)
-            };
-            for (_, _, (u, v)) in segments(c) {
-                let (u, v) = (frame.pixel(u.0, u.1, side), frame.pixel(v.0, v.1, side));
-                area.draw(&PathElement::new(vec![u, v], style))?;
+/// An image of a contact's segment: its ends (metres) and its part inside
+/// the cell.
+type SegmentImage = ((f64, f64), (f64, f64), ((f64, f64), (f64, f64)));
+
+/// The images of a contact's segment (centre of `i` to centre of `j` through
+/// the contact's shift) that cross the cell.
+fn contact_segments(s: &Snapshot, c: &crate::snapshot::Contact) -> Vec<SegmentImage> {
+    let side = s.side_m;
+    let (pi, pj) = (&s.particles[c.i], &s.particles[c.j]);
+    let p = (pi.x_m, pi.y_m);
+    let q = (
+        pj.x_m + c.shift_x as f64 * side,
+        pj.y_m + c.shift_y as f64 * side,
+    );
+    let mut out = Vec::new();
+    for a in -1..=1 {
+        for b in -1..=1 {
+            let (ox, oy) = (a as f64 * side, b as f64 * side);
+            if let Some(seg) = clip_segment((p.0 + ox, p.1 + oy), (q.0 + ox, q.1 + oy), side) {
+                out.push(((p.0 + ox, p.1 + oy), (q.0 + ox, q.1 + oy), seg));
             }
         }
     }
-    if options.bonds {
-        let r_px = (s.diameter_m * scale / 10.0).round().max(2.0) as i32;
-        for c in s.contacts.iter().filter(|c| c.bonded) {
-            for (p, q, _) in segments(c) {
-                let m = (0.5 * (p.0 + q.0), 0.5 * (p.1 + q.1));
-                if (0.0..side).contains(&m.0) && (0.0..side).contains(&m.1) {
-                    area.draw(&Circle::new(
-                        frame.pixel(m.0, m.1, side),
-                        r_px,
-                        BOND.filled(),
-                    ))?;
-                }
+    out
+}
+
+/// Force chains: a line between the centres of every pair with a normal
+/// force, as wide as the force (the strongest a fifth of a diameter), black
+/// in compression, blue in tension, clipped to the cell.
+fn draw_force_chains<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    s: &Snapshot,
+) -> DrawResult<(), DB> {
+    let side = s.side_m;
+    let scale = frame.cell_px as f64 / side;
+    let largest = s
+        .contacts
+        .iter()
+        .map(|c| c.normal_n.abs())
+        .fold(0.0, f64::max);
+    // The strongest chain is a fifth of a diameter wide.
+    let widest = (s.diameter_m * scale / 5.0).max(1.0);
+    for c in s.contacts.iter().filter(|c| c.normal_n != 0.0) {
+        let w = widest * c.normal_n.abs() / largest;
+        // Widths are whole pixels: below one, a one-pixel line as opaque as it is wide.
+        let base = if c.normal_n > 0.0 { CHAIN } else { TENSION };
+        let style = if w < 1.0 {
+            base.mix(w).stroke_width(1)
+        } else {
+            base.stroke_width(w.round() as u32)
+        };
+        for (_, _, (u, v)) in contact_segments(s, c) {
+            let (u, v) = (frame.pixel(u.0, u.1, side), frame.pixel(v.0, v.1, side));
+            area.draw(&PathElement::new(vec![u, v], style))?;
+        }
+    }
+    Ok(())
+}
+
+/// A dot at the contact point (the middle of the centres) of every bonded
+/// pair, at the image of it that lies in the cell.
+fn draw_bonds<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    s: &Snapshot,
+) -> DrawResult<(), DB> {
+    let side = s.side_m;
+    let scale = frame.cell_px as f64 / side;
+    let r_px = (s.diameter_m * scale / 10.0).round().max(2.0) as i32;
+    for c in s.contacts.iter().filter(|c| c.bonded) {
+        for (p, q, _) in contact_segments(s, c) {
+            let m = (0.5 * (p.0 + q.0), 0.5 * (p.1 + q.1));
+            if (0.0..side).contains(&m.0) && (0.0..side).contains(&m.1) {
+                area.draw(&Circle::new(
+                    frame.pixel(m.0, m.1, side),
+                    r_px,
+                    BOND.filled(),
+                ))?;
             }
         }
     }
+    Ok(())
+}
 
-    // The margins painted over (this clips the disks), the cell outline.
+/// The margins painted over (this clips the disks), the cell outlined.
+fn draw_cell_border<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+) -> DrawResult<(), DB> {
     let (l, t, c) = (frame.cell_left, frame.cell_top, frame.cell_px);
     let (w, h) = (frame.width as i32, frame.height as i32);
     for rect in [
@@ -337,8 +394,15 @@ pub fn draw<DB: DrawingBackend>(
         [(l, t), (l + c, t + c)],
         OUTLINE.stroke_width(1),
     ))?;
+    Ok(())
+}
 
-    // Title: job, step, phase, density.
+/// The title above the cell: job, step, phase, density, counts.
+fn draw_title<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    s: &Snapshot,
+) -> DrawResult<(), DB> {
     let font = (FONT, frame.font_px).into_font();
     let job = &s.job_id[..12.min(s.job_id.len())];
     let title = format!(
@@ -351,64 +415,72 @@ pub fn draw<DB: DrawingBackend>(
     );
     area.draw_text(
         &title,
-        &TextStyle::from(font.clone()).pos(Pos::new(HPos::Left, VPos::Center)),
-        (l, t / 2),
-    )?;
+        &TextStyle::from(font).pos(Pos::new(HPos::Left, VPos::Center)),
+        (frame.cell_left, frame.cell_top / 2),
+    )
+}
 
-    // Colour bar: the gradient, its label, min and max.
-    if !values.is_empty() {
-        let fp = frame.font_px as i32;
-        let x0 = l + c + fp;
-        let (x1, y0, y1) = (x0 + fp * 3 / 2, t + 2 * fp, t + c - 2 * fp);
-        for y in y0..y1 {
-            let u = (y1 - 1 - y) as f64 / (y1 - y0 - 1).max(1) as f64;
-            area.draw(&Rectangle::new(
-                [(x0, y), (x1, y + 1)],
-                colour_map(u).filled(),
-            ))?;
-        }
+/// The colour bar right of the cell: the gradient, its label, the values at
+/// its ends (marked ≥ or ≤ where values lie beyond the scale `lo`..`hi`).
+fn draw_colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    frame: &Frame,
+    values: &[f64],
+    (lo, hi): (f64, f64),
+    colour_by: ColourBy,
+) -> DrawResult<(), DB> {
+    let (l, t, c) = (frame.cell_left, frame.cell_top, frame.cell_px);
+    let font = (FONT, frame.font_px).into_font();
+    let fp = frame.font_px as i32;
+    let x0 = l + c + fp;
+    let (x1, y0, y1) = (x0 + fp * 3 / 2, t + 2 * fp, t + c - 2 * fp);
+    for y in y0..y1 {
+        let u = (y1 - 1 - y) as f64 / (y1 - y0 - 1).max(1) as f64;
         area.draw(&Rectangle::new(
-            [(x0, y0), (x1, y1)],
-            OUTLINE.stroke_width(1),
+            [(x0, y), (x1, y + 1)],
+            colour_map(u).filled(),
         ))?;
-        let tick = TextStyle::from(font.clone()).pos(Pos::new(HPos::Left, VPos::Center));
-        let label = |v: f64| {
-            if options.colour_by == ColourBy::Coordination {
-                format!("{v:.0}")
-            } else {
-                super::render::sci(v, 3)
-            }
-        };
-        // "≥ max" where values lie beyond the scale (see `value_range`).
-        let beyond = |above: bool| {
-            let out = values.iter().any(|&v| if above { v > hi } else { v < lo });
-            if out {
-                if above {
-                    "≥ "
-                } else {
-                    "≤ "
-                }
-            } else {
-                ""
-            }
-        };
-        area.draw_text(
-            &format!("{}{}", beyond(true), label(hi)),
-            &tick,
-            (x1 + fp / 3, y0),
-        )?;
-        area.draw_text(
-            &format!("{}{}", beyond(false), label(lo)),
-            &tick,
-            (x1 + fp / 3, y1),
-        )?;
-        area.draw_text(
-            options.colour_by.label(),
-            &TextStyle::from(font).pos(Pos::new(HPos::Left, VPos::Center)),
-            (x0, t + fp / 2),
-        )?;
     }
-    Ok(images)
+    area.draw(&Rectangle::new(
+        [(x0, y0), (x1, y1)],
+        OUTLINE.stroke_width(1),
+    ))?;
+    let tick = TextStyle::from(font.clone()).pos(Pos::new(HPos::Left, VPos::Center));
+    let label = |v: f64| {
+        if colour_by == ColourBy::Coordination {
+            format!("{v:.0}")
+        } else {
+            super::render::sci(v, 3)
+        }
+    };
+    // "≥ max" where values lie beyond the scale (see `value_range`).
+    let beyond = |above: bool| {
+        let out = values.iter().any(|&v| if above { v > hi } else { v < lo });
+        if out {
+            if above {
+                "≥ "
+            } else {
+                "≤ "
+            }
+        } else {
+            ""
+        }
+    };
+    area.draw_text(
+        &format!("{}{}", beyond(true), label(hi)),
+        &tick,
+        (x1 + fp / 3, y0),
+    )?;
+    area.draw_text(
+        &format!("{}{}", beyond(false), label(lo)),
+        &tick,
+        (x1 + fp / 3, y1),
+    )?;
+    area.draw_text(
+        colour_by.label(),
+        &TextStyle::from(font).pos(Pos::new(HPos::Left, VPos::Center)),
+        (x0, t + fp / 2),
+    )
 }
 
 fn draw_error(path: &Path, e: impl std::fmt::Display) -> PlotError {
