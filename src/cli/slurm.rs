@@ -16,7 +16,7 @@ use crate::runner::report::{human_duration, Reporter};
 use crate::runner::{self, adaptive, Event, RunOptions};
 use crate::slurm::{self, Manifest, ManifestJob, ManifestTask, Progress, ScriptOptions, TaskState};
 use crate::store::shards::{shard_path, MergeOutcome, Submission, TaskJob};
-use crate::store::{JobStatus, Store};
+use crate::store::{JobRow, JobStatus, Store};
 use crate::sweep::{Campaign, Job, SweepSpec};
 
 #[derive(Debug, Args)]
@@ -259,6 +259,42 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
 }
 
 pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
+    let limit = check_submit_args(args)?;
+    let campaign = Campaign::load(&args.spec)?;
+    for w in &campaign.warnings {
+        errln!("warning: {}: {w}", campaign.file.display());
+    }
+    let db = submission_db(args)?;
+    let mut notes = Vec::new();
+    let mut state = open_campaign_state(args, &db, &campaign, &mut notes)?;
+    let known = known_jobs(&mut state, &campaign, args.dry_run, &mut notes)?;
+    let plan = jobs_to_submit(&known, args.retry_failed);
+    for n in &notes {
+        errln!("note: {n}");
+    }
+    print_submit_summary(&campaign, &known, &plan, args.retry_failed)?;
+    if plan.todo.is_empty() {
+        outln!("nothing to submit");
+        return Ok(std::process::ExitCode::SUCCESS);
+    }
+    let files = write_submission_files(args, &campaign, &db, &plan.todo, limit)?;
+    print_balance(args, &files, plan.todo.len())?;
+    if args.dry_run {
+        print_dry_run(&files)?;
+        return Ok(std::process::ExitCode::SUCCESS);
+    }
+    let store = state
+        .store
+        .as_mut()
+        .expect("a real submission opens the store");
+    let campaign_id = state.campaign_id.expect("registered");
+    seed_shards(store, &campaign, &known.jobs, &files.manifest)?;
+    submit_array(store, campaign_id, &db, args, &files)?;
+    Ok(std::process::ExitCode::SUCCESS)
+}
+
+/// `sweep submit`'s options checked; the time limit in seconds, if given.
+fn check_submit_args(args: &SubmitArgs) -> anyhow::Result<Option<u64>> {
     if !args.slurm {
         bail!("sweep submit needs a scheduler: give --slurm (Slurm is the only one supported; `sweep run` runs on this machine)");
     }
@@ -274,153 +310,204 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
             args.checkpoint_every
         );
     }
-    let limit = args
-        .time
+    args.time
         .as_deref()
         .map(slurm::parse_time_limit)
         .transpose()
-        .map_err(|e| anyhow::anyhow!("--time: {e}"))?;
-    let campaign = Campaign::load(&args.spec)?;
-    for w in &campaign.warnings {
-        errln!("warning: {}: {w}", campaign.file.display());
-    }
+        .map_err(|e| anyhow::anyhow!("--time: {e}"))
+}
+
+/// The campaign database of a submission, absolute, with its folder made.
+fn submission_db(args: &SubmitArgs) -> anyhow::Result<PathBuf> {
     let db = absolute(&args.db.clone().unwrap_or_else(|| default_db(&args.spec)))?;
     if let Some(dir) = db.parent() {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create its folder", db.display()))?;
     }
-    let mut notes = Vec::new();
+    Ok(db)
+}
 
-    // The campaign's state: for a real submission, registered and with every
-    // earlier submission's shards merged; a dry run reads only.
-    let _lock;
-    let (mut store, campaign_id) = if args.dry_run {
-        _lock = None;
-        if db.exists() {
-            let store = Store::open_read_only(&db)?;
-            let id = store.campaign_by_hash(&campaign.hash)?;
-            (Some(store), id)
-        } else {
-            (None, None)
+/// The campaign database as a submission sees it.
+struct CampaignState {
+    /// None for a dry run of a database that does not exist yet.
+    store: Option<Store>,
+    /// None when a dry run finds the campaign not registered.
+    campaign_id: Option<i64>,
+    /// A real submission holds the lock until it returns (after the store
+    /// closes: fields drop in order).
+    _lock: Option<CampaignLock>,
+}
+
+/// The campaign's state: for a real submission, registered (under the lock)
+/// and with every earlier submission's shards merged; a dry run reads only.
+fn open_campaign_state(
+    args: &SubmitArgs,
+    db: &Path,
+    campaign: &Campaign,
+    notes: &mut Vec<String>,
+) -> anyhow::Result<CampaignState> {
+    if args.dry_run {
+        if !db.exists() {
+            return Ok(CampaignState {
+                store: None,
+                campaign_id: None,
+                _lock: None,
+            });
         }
-    } else {
-        _lock = Some(CampaignLock::acquire(&db)?);
-        let mut store = Store::open(&db)?;
-        let id = store.register(&campaign)?;
-        let inv = crate::provenance::Invocation::current(0);
-        store.record_invocation(Some(id), "submit", &inv)?;
-        let merged = merge_campaign(&mut store, id, &mut notes)?;
-        for r in report_merges(&merged, false)? {
-            notes.push(format!("not merged: {r}"));
-        }
-        (Some(store), Some(id))
+        let store = Store::open_read_only(db)?;
+        let id = store.campaign_by_hash(&campaign.hash)?;
+        return Ok(CampaignState {
+            store: Some(store),
+            campaign_id: id,
+            _lock: None,
+        });
+    }
+    let lock = CampaignLock::acquire(db)?;
+    let mut store = Store::open(db)?;
+    let id = store.register(campaign)?;
+    let inv = crate::provenance::Invocation::current(0);
+    store.record_invocation(Some(id), "submit", &inv)?;
+    let merged = merge_campaign(&mut store, id, notes)?;
+    for r in report_merges(&merged, false)? {
+        notes.push(format!("not merged: {r}"));
+    }
+    Ok(CampaignState {
+        store: Some(store),
+        campaign_id: Some(id),
+        _lock: Some(lock),
+    })
+}
+
+/// What the database knows of the campaign's jobs.
+struct KnownJobs {
+    /// The campaign's jobs, with the adaptive batches earlier runs decided
+    /// (a real submission only).
+    jobs: Vec<Job>,
+    rows: HashMap<String, JobRow>,
+    /// Jobs that a live task of an earlier submission holds.
+    busy: HashSet<String>,
+}
+
+fn known_jobs(
+    state: &mut CampaignState,
+    campaign: &Campaign,
+    dry_run: bool,
+    notes: &mut Vec<String>,
+) -> anyhow::Result<KnownJobs> {
+    let mut known = KnownJobs {
+        jobs: campaign.jobs.clone(),
+        rows: HashMap::new(),
+        busy: HashSet::new(),
     };
-    let mut jobs = campaign.jobs.clone();
-    let mut rows = HashMap::new();
-    // Jobs that a live task of an earlier submission holds.
-    let mut busy: HashSet<String> = HashSet::new();
-    if let (Some(store), Some(id)) = (store.as_mut(), campaign_id) {
-        if !args.dry_run {
-            adaptive::catch_up(store, id, &campaign, &mut jobs)?;
-        }
-        rows = store
-            .jobs(id)?
-            .into_iter()
-            .map(|r| (r.id.clone(), r))
-            .collect();
-        for sub in store.submissions(id)? {
-            let states = states_of(&sub, &mut notes);
-            for (task, tj) in jobs_per_task(store, &sub)?.into_iter().enumerate() {
-                if states.get(&task).is_some_and(|s| slurm::is_live(s)) {
-                    busy.extend(tj.into_iter().map(|j| j.job_id));
-                }
+    let (Some(store), Some(id)) = (state.store.as_mut(), state.campaign_id) else {
+        return Ok(known);
+    };
+    if !dry_run {
+        adaptive::catch_up(store, id, campaign, &mut known.jobs)?;
+    }
+    known.rows = store
+        .jobs(id)?
+        .into_iter()
+        .map(|r| (r.id.clone(), r))
+        .collect();
+    for sub in store.submissions(id)? {
+        let states = states_of(&sub, notes);
+        for (task, tj) in jobs_per_task(store, &sub)?.into_iter().enumerate() {
+            if states.get(&task).is_some_and(|s| slurm::is_live(s)) {
+                known.busy.extend(tj.into_iter().map(|j| j.job_id));
             }
         }
     }
-    // What is neither done nor running: with what is left of its cost.
-    let (mut done, mut failed) = (0usize, 0usize);
-    let mut todo: Vec<(&Job, f64)> = Vec::new();
-    for j in &jobs {
-        let row = rows.get(&j.id);
+    Ok(known)
+}
+
+/// What a submission takes: the jobs neither done nor running, each with
+/// what is left of its cost; and the jobs it leaves.
+struct SubmitPlan<'a> {
+    todo: Vec<(&'a Job, f64)>,
+    done: usize,
+    failed: usize,
+}
+
+fn jobs_to_submit(known: &KnownJobs, retry_failed: bool) -> SubmitPlan<'_> {
+    let mut plan = SubmitPlan {
+        todo: Vec::new(),
+        done: 0,
+        failed: 0,
+    };
+    for j in &known.jobs {
+        let row = known.rows.get(&j.id);
         match row.map(|r| r.status) {
-            Some(JobStatus::Done) => done += 1,
-            Some(JobStatus::Failed) if !args.retry_failed => failed += 1,
-            _ if busy.contains(&j.id) => {}
+            Some(JobStatus::Done) => plan.done += 1,
+            Some(JobStatus::Failed) if !retry_failed => plan.failed += 1,
+            _ if known.busy.contains(&j.id) => {}
             _ => {
                 let steps = row.map_or(0, |r| r.steps);
                 let left = 1.0 - steps as f64 / j.total_steps.max(1) as f64;
-                todo.push((j, j.cost * left.max(0.0)));
+                plan.todo.push((j, j.cost * left.max(0.0)));
             }
         }
     }
-    for n in &notes {
-        errln!("note: {n}");
-    }
+    plan
+}
+
+fn print_submit_summary(
+    campaign: &Campaign,
+    known: &KnownJobs,
+    plan: &SubmitPlan,
+    retry_failed: bool,
+) -> anyhow::Result<()> {
+    let (done, failed) = (plan.done, plan.failed);
     let summary = format!(
         "{}: {} jobs: {done} done, {} running in Slurm, {failed} failed{}, {} to submit",
         campaign.spec.name,
-        jobs.len(),
-        busy.len(),
-        if failed > 0 && !args.retry_failed {
+        known.jobs.len(),
+        known.busy.len(),
+        if failed > 0 && !retry_failed {
             " (--retry-failed submits them)"
         } else {
             ""
         },
-        todo.len()
+        plan.todo.len()
     );
     outln!("{summary}");
-    if todo.is_empty() {
-        outln!("nothing to submit");
-        return Ok(std::process::ExitCode::SUCCESS);
-    }
+    Ok(())
+}
+
+/// A submission's folder and the files written into it.
+struct SubmissionFiles {
+    dir: PathBuf,
+    tasks: usize,
+    manifest: Manifest,
+    manifest_path: PathBuf,
+    manifest_json: String,
+    script: String,
+    script_path: PathBuf,
+}
+
+/// Balance the jobs over the array tasks (by the cost left) and write the
+/// manifest and the batch script into the submission's folder (`dry-run`
+/// for a dry run, else the next numbered one).
+fn write_submission_files(
+    args: &SubmitArgs,
+    campaign: &Campaign,
+    db: &Path,
+    todo: &[(&Job, f64)],
+    limit: Option<u64>,
+) -> anyhow::Result<SubmissionFiles> {
     let tasks = args.tasks.min(todo.len());
     let costs: Vec<f64> = todo.iter().map(|t| t.1).collect();
     let groups = slurm::assign(&costs, tasks);
 
     let dir = if args.dry_run {
-        let d = submissions_dir(&db).join("dry-run");
+        let d = submissions_dir(db).join("dry-run");
         std::fs::create_dir_all(&d).with_context(|| format!("{}: cannot create", d.display()))?;
         d
     } else {
-        next_submission_dir(&db)?
+        next_submission_dir(db)?
     };
     let manifest_path = dir.join("manifest.json");
-    let manifest = Manifest {
-        format: slurm::MANIFEST_FORMAT,
-        campaign: campaign.spec.name.clone(),
-        spec_file: absolute(&args.spec)?.display().to_string(),
-        spec_text: campaign.text.clone(),
-        spec_hash: campaign.hash.clone(),
-        model_version: MODEL_VERSION,
-        program_version: env!("CARGO_PKG_VERSION").into(),
-        build_id: crate::provenance::build_id().into(),
-        created_at: crate::provenance::utc_now(),
-        checkpoint_every_s: args.checkpoint_every,
-        cpus_per_task: args.cpus_per_task,
-        tasks: groups
-            .iter()
-            .enumerate()
-            .map(|(t, g)| ManifestTask {
-                task: t,
-                shard: shard_path(&dir, t),
-                progress: dir.join(format!("task-{t}.progress.json")),
-                planned_cost: g.iter().map(|&k| costs[k]).sum(),
-                jobs: g
-                    .iter()
-                    .map(|&k| {
-                        let j = todo[k].0;
-                        ManifestJob {
-                            id: j.id.clone(),
-                            variant: j.variant.clone(),
-                            rate: j.rate.clone(),
-                            seed: j.seed,
-                            cost: costs[k],
-                        }
-                    })
-                    .collect(),
-            })
-            .collect(),
-    };
+    let manifest = manifest(args, campaign, &dir, todo, &groups)?;
     let manifest_json = serde_json::to_string_pretty(&manifest).expect("manifest serialises");
     std::fs::write(&manifest_path, &manifest_json)
         .with_context(|| format!("{}: cannot write", manifest_path.display()))?;
@@ -441,13 +528,71 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
     let script_path = dir.join("job.sh");
     std::fs::write(&script_path, &script)
         .with_context(|| format!("{}: cannot write", script_path.display()))?;
+    Ok(SubmissionFiles {
+        dir,
+        tasks,
+        manifest,
+        manifest_path,
+        manifest_json,
+        script,
+        script_path,
+    })
+}
 
+/// The manifest of a submission: the campaign's spec and identity, and each
+/// task's jobs (`groups`: indices into `todo`) with their costs.
+fn manifest(
+    args: &SubmitArgs,
+    campaign: &Campaign,
+    dir: &Path,
+    todo: &[(&Job, f64)],
+    groups: &[Vec<usize>],
+) -> anyhow::Result<Manifest> {
+    Ok(Manifest {
+        format: slurm::MANIFEST_FORMAT,
+        campaign: campaign.spec.name.clone(),
+        spec_file: absolute(&args.spec)?.display().to_string(),
+        spec_text: campaign.text.clone(),
+        spec_hash: campaign.hash.clone(),
+        model_version: MODEL_VERSION,
+        program_version: env!("CARGO_PKG_VERSION").into(),
+        build_id: crate::provenance::build_id().into(),
+        created_at: crate::provenance::utc_now(),
+        checkpoint_every_s: args.checkpoint_every,
+        cpus_per_task: args.cpus_per_task,
+        tasks: groups
+            .iter()
+            .enumerate()
+            .map(|(t, g)| ManifestTask {
+                task: t,
+                shard: shard_path(dir, t),
+                progress: dir.join(format!("task-{t}.progress.json")),
+                planned_cost: g.iter().map(|&k| todo[k].1).sum(),
+                jobs: g
+                    .iter()
+                    .map(|&k| {
+                        let (j, cost) = todo[k];
+                        ManifestJob {
+                            id: j.id.clone(),
+                            variant: j.variant.clone(),
+                            rate: j.rate.clone(),
+                            seed: j.seed,
+                            cost,
+                        }
+                    })
+                    .collect(),
+            })
+            .collect(),
+    })
+}
+
+fn print_balance(args: &SubmitArgs, files: &SubmissionFiles, jobs: usize) -> anyhow::Result<()> {
     outln!(
-        "{} job(s) in {tasks} array task(s) of {} CPU(s), balanced by the particle-steps left:",
-        todo.len(),
+        "{jobs} job(s) in {} array task(s) of {} CPU(s), balanced by the particle-steps left:",
+        files.tasks,
         args.cpus_per_task
     );
-    for t in &manifest.tasks {
+    for t in &files.manifest.tasks {
         outln!(
             "  task {}: {} job(s), {:.4e} particle-steps",
             t.task,
@@ -455,20 +600,27 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
             t.planned_cost
         );
     }
-    if args.dry_run {
-        outln!("manifest: {}", manifest_path.display());
-        outln!("script: {}", script_path.display());
-        outln!("---");
-        out!("{script}");
-        outln!("---");
-        outln!("dry run: nothing submitted");
-        return Ok(std::process::ExitCode::SUCCESS);
-    }
-    let store = store.as_mut().expect("a real submission opens the store");
-    let campaign_id = campaign_id.expect("registered");
+    Ok(())
+}
 
-    // Each task's shard, made here (one writer per file from now on: the
-    // task): the campaign and its jobs, with the checkpoints to resume from.
+fn print_dry_run(files: &SubmissionFiles) -> anyhow::Result<()> {
+    outln!("manifest: {}", files.manifest_path.display());
+    outln!("script: {}", files.script_path.display());
+    outln!("---");
+    out!("{}", files.script);
+    outln!("---");
+    outln!("dry run: nothing submitted");
+    Ok(())
+}
+
+/// Each task's shard, made here (one writer per file from now on: the
+/// task): the campaign and its jobs, with the checkpoints to resume from.
+fn seed_shards(
+    store: &Store,
+    campaign: &Campaign,
+    jobs: &[Job],
+    manifest: &Manifest,
+) -> anyhow::Result<()> {
     let by_id: HashMap<&str, &Job> = jobs.iter().map(|j| (j.id.as_str(), j)).collect();
     for t in &manifest.tasks {
         let mut shard = Store::open(&t.shard)?;
@@ -485,7 +637,21 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
             }
         }
     }
-    let task_jobs: Vec<TaskJob> = manifest
+    Ok(())
+}
+
+/// Record the submission, sbatch its script (a refusal leaves no record and
+/// no folder), and say how to follow it.
+fn submit_array(
+    store: &mut Store,
+    campaign_id: i64,
+    db: &Path,
+    args: &SubmitArgs,
+    files: &SubmissionFiles,
+) -> anyhow::Result<()> {
+    let (dir, tasks) = (&files.dir, files.tasks);
+    let task_jobs: Vec<TaskJob> = files
+        .manifest
         .tasks
         .iter()
         .flat_map(|t| {
@@ -499,25 +665,25 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
     let inv = crate::provenance::Invocation::current(0);
     let submission = store.record_submission(
         campaign_id,
-        &dir,
+        dir,
         tasks,
         args.cpus_per_task,
         &inv.command_line,
-        &manifest_json,
-        &script,
+        &files.manifest_json,
+        &files.script,
         &task_jobs,
     )?;
-    let array_job_id = match slurm::sbatch(&script_path) {
+    let array_job_id = match slurm::sbatch(&files.script_path) {
         Ok(id) => id,
         Err(e) => {
             // Nothing was submitted: no record, no folder.
             store.delete_submission(submission)?;
-            let _ = std::fs::remove_dir_all(&dir);
+            let _ = std::fs::remove_dir_all(dir);
             bail!("{e}");
         }
     };
     store.set_array_job_id(submission, &array_job_id)?;
-    if let Some(log) = runner::log::CampaignLog::open(&db) {
+    if let Some(log) = runner::log::CampaignLog::open(db) {
         log.line(&format!(
             "{} (Slurm array job {array_job_id}, {tasks} task(s), {})",
             inv.describe(),
@@ -533,7 +699,7 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
         db.display(),
         db.display()
     );
-    Ok(std::process::ExitCode::SUCCESS)
+    Ok(())
 }
 
 /// Keeps a task's progress file up to date from the run's events.
@@ -851,91 +1017,7 @@ pub fn status(store: &Store, campaign_id: i64, db: &Path) -> anyhow::Result<()> 
     let mut any_progress = false;
     for sub in &subs {
         let states = states_of(sub, &mut notes);
-        let per = jobs_per_task(store, sub)?;
-        let id = sub.array_job_id.clone().unwrap_or_default();
-        outln!(
-            "Slurm array job {id}: {} task(s) of {} CPU(s), submitted {} ({})",
-            sub.tasks,
-            sub.cpus_per_task,
-            sub.submitted_at,
-            sub.dir.display()
-        );
-        outln!(
-            "  {:<5} {:<11} {:>5} {:>5} {:>7} {:>8} {:>10} {:>10}  host",
-            "task",
-            "slurm",
-            "jobs",
-            "done",
-            "failed",
-            "running",
-            "work done",
-            "ETA"
-        );
-        let mut failures = Vec::new();
-        let mut total = ArrayTotals {
-            eta: Some(0.0),
-            ..Default::default()
-        };
-        for (task, jobs) in per.iter().enumerate() {
-            let state = states.get(&task).cloned().unwrap_or_else(|| "ended".into());
-            let p = Progress::read(&sub.dir.join(format!("task-{task}.progress.json")));
-            let live = slurm::is_live(&state);
-            total.live += usize::from(live);
-            match &p {
-                Some(p) => {
-                    total.add(p);
-                    let running = p.state == TaskState::Running && live;
-                    if running {
-                        total.running += 1;
-                        total.eta = match (total.eta, p.eta_seconds()) {
-                            (Some(a), Some(b)) => Some(a.max(b)),
-                            _ => None,
-                        };
-                    }
-                    let eta = if running {
-                        p.eta_seconds().map_or("?".into(), human_duration)
-                    } else {
-                        "-".into()
-                    };
-                    outln!(
-                        "  {:<5} {:<11} {:>5} {:>5} {:>7} {:>8} {:>9.1}% {:>10}  {} ({}, {})",
-                        task,
-                        state,
-                        p.jobs,
-                        p.done,
-                        p.failed,
-                        p.running,
-                        100.0 * p.cost_done / p.cost.max(1.0),
-                        eta,
-                        p.host,
-                        p.state,
-                        p.updated_at
-                    );
-                    failures.extend(p.failures.iter().map(|f| (task, f.clone())));
-                    any_progress = true;
-                }
-                None => {
-                    total.jobs += jobs.len();
-                    total.cost += jobs.iter().map(|j| j.planned_cost).sum::<f64>();
-                    total.not_started += usize::from(live);
-                    outln!(
-                        "  {:<5} {:<11} {:>5} {:>5} {:>7} {:>8} {:>10} {:>10}  (not started)",
-                        task,
-                        state,
-                        jobs.len(),
-                        "-",
-                        "-",
-                        "-",
-                        "-",
-                        "-"
-                    )
-                }
-            }
-        }
-        outln!("  {}", total.describe());
-        for (task, (job, error)) in failures {
-            outln!("  failed in task {task}: {job}: {error}");
-        }
+        any_progress |= print_submission(store, sub, &states)?;
     }
     if any_progress {
         outln!(
@@ -946,5 +1028,123 @@ pub fn status(store: &Store, campaign_id: i64, db: &Path) -> anyhow::Result<()> 
     for n in notes {
         outln!("note: {n}");
     }
+    Ok(())
+}
+
+/// One submission's table: a row per task, the totals, the failures;
+/// whether any task has written its progress file.
+fn print_submission(
+    store: &Store,
+    sub: &Submission,
+    states: &BTreeMap<usize, String>,
+) -> anyhow::Result<bool> {
+    let per = jobs_per_task(store, sub)?;
+    let id = sub.array_job_id.clone().unwrap_or_default();
+    outln!(
+        "Slurm array job {id}: {} task(s) of {} CPU(s), submitted {} ({})",
+        sub.tasks,
+        sub.cpus_per_task,
+        sub.submitted_at,
+        sub.dir.display()
+    );
+    outln!(
+        "  {:<5} {:<11} {:>5} {:>5} {:>7} {:>8} {:>10} {:>10}  host",
+        "task",
+        "slurm",
+        "jobs",
+        "done",
+        "failed",
+        "running",
+        "work done",
+        "ETA"
+    );
+    let mut failures = Vec::new();
+    let mut any_progress = false;
+    let mut total = ArrayTotals {
+        eta: Some(0.0),
+        ..Default::default()
+    };
+    for (task, jobs) in per.iter().enumerate() {
+        let state = states.get(&task).cloned().unwrap_or_else(|| "ended".into());
+        let p = Progress::read(&sub.dir.join(format!("task-{task}.progress.json")));
+        let live = slurm::is_live(&state);
+        total.live += usize::from(live);
+        match &p {
+            Some(p) => {
+                print_task_progress(task, &state, live, p, &mut total)?;
+                failures.extend(p.failures.iter().map(|f| (task, f.clone())));
+                any_progress = true;
+            }
+            None => print_task_not_started(task, &state, live, jobs, &mut total)?,
+        }
+    }
+    outln!("  {}", total.describe());
+    for (task, (job, error)) in failures {
+        outln!("  failed in task {task}: {job}: {error}");
+    }
+    Ok(any_progress)
+}
+
+/// The row of a task that has written its progress file, added to the totals.
+fn print_task_progress(
+    task: usize,
+    state: &str,
+    live: bool,
+    p: &Progress,
+    total: &mut ArrayTotals,
+) -> anyhow::Result<()> {
+    total.add(p);
+    let running = p.state == TaskState::Running && live;
+    if running {
+        total.running += 1;
+        total.eta = match (total.eta, p.eta_seconds()) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            _ => None,
+        };
+    }
+    let eta = if running {
+        p.eta_seconds().map_or("?".into(), human_duration)
+    } else {
+        "-".into()
+    };
+    outln!(
+        "  {:<5} {:<11} {:>5} {:>5} {:>7} {:>8} {:>9.1}% {:>10}  {} ({}, {})",
+        task,
+        state,
+        p.jobs,
+        p.done,
+        p.failed,
+        p.running,
+        100.0 * p.cost_done / p.cost.max(1.0),
+        eta,
+        p.host,
+        p.state,
+        p.updated_at
+    );
+    Ok(())
+}
+
+/// The row of a task without a progress file (its planned jobs), added to the totals.
+fn print_task_not_started(
+    task: usize,
+    state: &str,
+    live: bool,
+    jobs: &[TaskJob],
+    total: &mut ArrayTotals,
+) -> anyhow::Result<()> {
+    total.jobs += jobs.len();
+    total.cost += jobs.iter().map(|j| j.planned_cost).sum::<f64>();
+    total.not_started += usize::from(live);
+    outln!(
+        "  {:<5} {:<11} {:>5} {:>5} {:>7} {:>8} {:>10} {:>10}  (not started)",
+        task,
+        state,
+        jobs.len(),
+        "-",
+        "-",
+        "-",
+        "-",
+        "-"
+    );
     Ok(())
 }
