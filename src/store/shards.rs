@@ -298,258 +298,335 @@ impl Store {
         live: bool,
         path: &Path,
     ) -> Result<MergeOutcome> {
-        let shard_err = |source| StoreError::Sql {
-            path: path.to_path_buf(),
-            source,
-        };
         let main_path = self.path.clone();
+        let sides = Sides {
+            main: &main_path,
+            shard: path,
+        };
+        // One write transaction: the checks read the shard's snapshot, and a
+        // refusal returns before the commit (nothing changes).
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)
-            .map_err(|source| StoreError::Sql {
-                path: main_path.clone(),
-                source,
-            })?;
+            .map_err(|e| sides.main(e))?;
         // Does the shard belong here? Same schema, same campaign, same model,
         // and only jobs of this task.
-        let is_sweep: i64 = tx
-            .query_row(
-                "SELECT COUNT(*) FROM shard.sqlite_master WHERE type = 'table' AND name IN ('campaigns', 'jobs', 'samples', 'checkpoints')",
-                [],
-                |r| r.get(0),
-            )
-            .map_err(shard_err)?;
-        if is_sweep != 4 {
-            return Ok(MergeOutcome::Refused(
-                "not a sweep database (no campaigns, jobs, samples and checkpoints tables)".into(),
-            ));
+        if let Some(why) = schema_refusal(&tx, sides)? {
+            return Ok(MergeOutcome::Refused(why));
         }
-        let version = |schema: &str| {
-            tx.query_row(&format!("PRAGMA {schema}.user_version"), [], |r| {
-                r.get::<_, i64>(0)
-            })
-        };
-        let schema = (
-            version("main").map_err(|source| StoreError::Sql {
-                path: main_path.clone(),
-                source,
-            })?,
-            version("shard").map_err(shard_err)?,
-        );
-        if schema.0 != schema.1 {
-            return Ok(MergeOutcome::Refused(format!(
-                "its schema is version {} and this database's is {}: it was written by another sweep program",
-                schema.1, schema.0
-            )));
+        if let Some(why) = campaign_refusal(&tx, submission, sides)? {
+            return Ok(MergeOutcome::Refused(why));
         }
-        let hash: String = tx
-            .query_row(
-                "SELECT spec_hash FROM main.campaigns WHERE id = ?1",
-                [submission.campaign_id],
-                |r| r.get(0),
-            )
-            .map_err(|source| StoreError::Sql {
-                path: main_path.clone(),
-                source,
-            })?;
-        let campaigns: Vec<(String, i64)> = {
-            let mut st = tx
-                .prepare("SELECT spec_hash, model_version FROM shard.campaigns")
-                .map_err(shard_err)?;
-            let rows = st
-                .query_map([], |r| Ok((r.get(0)?, r.get(1)?)))
-                .map_err(shard_err)?;
-            rows.collect::<std::result::Result<_, _>>()
-                .map_err(shard_err)?
-        };
-        for (h, m) in &campaigns {
-            if *m != i64::from(MODEL_VERSION) {
-                return Ok(MergeOutcome::Refused(format!(
-                    "it was run with model version {m}, this program's is {MODEL_VERSION}"
-                )));
-            }
-            if *h != hash {
-                return Ok(MergeOutcome::Refused(format!(
-                    "it holds another campaign (spec hash {}…, this submission's is {}…)",
-                    &h[..h.len().min(12)],
-                    &hash[..hash.len().min(12)]
-                )));
-            }
+        let shard_jobs = read_shard_jobs(&tx).map_err(|e| sides.shard(e))?;
+        if let Some(why) = jobs_refusal(&shard_jobs, job_ids, task) {
+            return Ok(MergeOutcome::Refused(why));
         }
-        let shard_jobs: Vec<ShardJob> = {
-            let mut st = tx
-                .prepare(
-                    "SELECT id, model_version, status, steps, attempts, error, wall_seconds, cpu_seconds, host,
-                            started_at, finished_at,
-                            (SELECT step FROM shard.checkpoints c WHERE c.job_id = j.id)
-                     FROM shard.jobs j ORDER BY id",
-                )
-                .map_err(shard_err)?;
-            let rows = st
-                .query_map([], |r| {
-                    Ok(ShardJob {
-                        id: r.get(0)?,
-                        model_version: r.get(1)?,
-                        status: r.get(2)?,
-                        steps: r.get(3)?,
-                        attempts: r.get(4)?,
-                        error: r.get(5)?,
-                        wall_seconds: r.get(6)?,
-                        cpu_seconds: r.get(7)?,
-                        host: r.get(8)?,
-                        started_at: r.get(9)?,
-                        finished_at: r.get(10)?,
-                        checkpoint_step: r.get(11)?,
-                    })
-                })
-                .map_err(shard_err)?;
-            rows.collect::<std::result::Result<_, _>>()
-                .map_err(shard_err)?
-        };
-        for j in &shard_jobs {
-            if !job_ids.contains(&j.id) {
-                return Ok(MergeOutcome::Refused(format!(
-                    "it holds job {} which the manifest does not give to task {task}",
-                    j.id
-                )));
-            }
-            if j.model_version != i64::from(MODEL_VERSION) {
-                return Ok(MergeOutcome::Refused(format!(
-                    "its job {} was run with model version {}, this program's is {MODEL_VERSION}",
-                    j.id, j.model_version
-                )));
-            }
-        }
-
-        let main_sql = |source| StoreError::Sql {
-            path: main_path.clone(),
-            source,
-        };
-        let columns = SAMPLE_COLUMNS.join(", ");
         let mut counts = MergeCounts {
             jobs: shard_jobs.len(),
             ..Default::default()
         };
         for j in &shard_jobs {
-            let main_status: JobStatus = tx
-                .query_row("SELECT status FROM main.jobs WHERE id = ?1", [&j.id], |r| {
-                    r.get(0)
-                })
-                .map_err(main_sql)?;
-            let last_sample: i64 = tx
-                .query_row(
-                    "SELECT COALESCE(MAX(step), -1) FROM main.samples WHERE job_id = ?1",
-                    [&j.id],
-                    |r| r.get(0),
-                )
-                .map_err(main_sql)?;
-            let added = tx
-                .execute(
-                    &format!(
-                        "INSERT OR IGNORE INTO main.samples ({columns}) SELECT {columns} FROM shard.samples
-                         WHERE job_id = ?1 AND step > ?2"
-                    ),
-                    params![j.id, last_sample],
-                )
-                .map_err(main_sql)?;
-            counts.samples += added;
-            counts.snapshots += super::snapshots::copy_from_shard(&tx, &j.id).map_err(main_sql)?;
-            let main_checkpoint: Option<i64> = tx
-                .query_row(
-                    "SELECT step FROM main.checkpoints WHERE job_id = ?1",
-                    [&j.id],
-                    |r| r.get(0),
-                )
-                .optional()
-                .map_err(main_sql)?;
-            if let Some(step) = j.checkpoint_step {
-                if main_checkpoint.is_none_or(|m| step > m) {
-                    tx.execute(
-                        "INSERT OR REPLACE INTO main.checkpoints (job_id, step, phase, bytes, created_at)
-                         SELECT job_id, step, phase, bytes, created_at FROM shard.checkpoints WHERE job_id = ?1",
-                        [&j.id],
-                    )
-                    .map_err(main_sql)?;
-                    counts.checkpoints += 1;
-                }
-            }
-            let before: (i64, i64, f64, f64) = tx
-                .query_row(
-                    "SELECT steps, attempts, wall_seconds, cpu_seconds FROM main.shard_merges
-                     WHERE submission_id = ?1 AND task = ?2 AND job_id = ?3",
-                    params![submission.id, task as i64, j.id],
-                    |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)),
-                )
-                .optional()
-                .map_err(main_sql)?
-                .unwrap_or((0, 0, 0.0, 0.0));
-            // What the shard did since its last merge.
-            let (attempts, wall, cpu) = (
-                (j.attempts - before.1).max(0),
-                (j.wall_seconds - before.2).max(0.0),
-                (j.cpu_seconds - before.3).max(0.0),
-            );
-            let status = match (main_status, j.status) {
-                (JobStatus::Done, _) => JobStatus::Done,
-                (_, JobStatus::Running) if !live => JobStatus::Pending,
-                (_, s) => s,
-            };
-            tx.execute(
-                "UPDATE main.jobs SET steps = MAX(steps, ?2), attempts = attempts + ?3,
-                    wall_seconds = wall_seconds + ?4, cpu_seconds = cpu_seconds + ?5,
-                    host = COALESCE(?6, host), started_at = COALESCE(started_at, ?7)
-                 WHERE id = ?1",
-                params![j.id, j.steps, attempts, wall, cpu, j.host, j.started_at],
-            )
-            .map_err(main_sql)?;
-            if main_status != JobStatus::Done {
-                let terminal = matches!(status, JobStatus::Done | JobStatus::Failed);
-                tx.execute(
-                    "UPDATE main.jobs SET status = ?2,
-                        error = CASE WHEN ?2 = 'failed' THEN ?3 WHEN ?2 = 'done' THEN NULL ELSE error END,
-                        finished_at = CASE WHEN ?4 THEN ?5 ELSE finished_at END
-                     WHERE id = ?1",
-                    params![j.id, status.as_sql(), j.error, terminal, j.finished_at],
-                )
-                .map_err(main_sql)?;
-            }
-            // A done job's summary reads all its samples and its time: again
-            // when it has just become done, or either grew.
-            let changed = main_status != JobStatus::Done || added > 0 || wall > 0.0 || cpu > 0.0;
-            if status == JobStatus::Done && changed {
-                write_summary(&tx, &j.id).map_err(main_sql)?;
-            }
-            match status {
-                JobStatus::Done => counts.done += 1,
-                JobStatus::Failed => counts.failed += 1,
-                _ => {}
-            }
-            tx.execute(
-                &format!(
-                    "INSERT INTO main.shard_merges (submission_id, task, job_id, status, steps, attempts, wall_seconds,
-                        cpu_seconds, merged_at)
-                     VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, {})
-                     ON CONFLICT (submission_id, task, job_id) DO UPDATE SET status = excluded.status,
-                        steps = excluded.steps, attempts = excluded.attempts, wall_seconds = excluded.wall_seconds,
-                        cpu_seconds = excluded.cpu_seconds, merged_at = excluded.merged_at",
-                    now_sql()
-                ),
-                params![
-                    submission.id,
-                    task as i64,
-                    j.id,
-                    j.status.as_sql(),
-                    j.steps.max(before.0),
-                    j.attempts.max(before.1),
-                    j.wall_seconds.max(before.2),
-                    j.cpu_seconds.max(before.3)
-                ],
-            )
-            .map_err(main_sql)?;
+            merge_job(&tx, submission, task, j, live, &mut counts).map_err(|e| sides.main(e))?;
         }
-        tx.commit().map_err(main_sql)?;
+        tx.commit().map_err(|e| sides.main(e))?;
         Ok(MergeOutcome::Merged(counts))
     }
+}
+
+/// The two databases of a merge, to name the one an SQL error comes from.
+#[derive(Clone, Copy)]
+struct Sides<'a> {
+    main: &'a Path,
+    shard: &'a Path,
+}
+
+impl Sides<'_> {
+    fn main(&self, source: rusqlite::Error) -> StoreError {
+        StoreError::Sql {
+            path: self.main.to_path_buf(),
+            source,
+        }
+    }
+
+    fn shard(&self, source: rusqlite::Error) -> StoreError {
+        StoreError::Sql {
+            path: self.shard.to_path_buf(),
+            source,
+        }
+    }
+}
+
+/// Why the attached shard is not a sweep database of this schema version, if it is not.
+fn schema_refusal(tx: &rusqlite::Transaction, sides: Sides) -> Result<Option<String>> {
+    let is_sweep: i64 = tx
+        .query_row(
+            "SELECT COUNT(*) FROM shard.sqlite_master WHERE type = 'table' AND name IN ('campaigns', 'jobs', 'samples', 'checkpoints')",
+            [],
+            |r| r.get(0),
+        )
+        .map_err(|e| sides.shard(e))?;
+    if is_sweep != 4 {
+        return Ok(Some(
+            "not a sweep database (no campaigns, jobs, samples and checkpoints tables)".into(),
+        ));
+    }
+    let version = |schema: &str| {
+        tx.query_row(&format!("PRAGMA {schema}.user_version"), [], |r| {
+            r.get::<_, i64>(0)
+        })
+    };
+    let schema = (
+        version("main").map_err(|e| sides.main(e))?,
+        version("shard").map_err(|e| sides.shard(e))?,
+    );
+    if schema.0 != schema.1 {
+        return Ok(Some(format!(
+            "its schema is version {} and this database's is {}: it was written by another sweep program",
+            schema.1, schema.0
+        )));
+    }
+    Ok(None)
+}
+
+/// Why the shard's campaigns are not the submission's (another spec, or
+/// another model version), if they are not.
+fn campaign_refusal(
+    tx: &rusqlite::Transaction,
+    submission: &Submission,
+    sides: Sides,
+) -> Result<Option<String>> {
+    let hash: String = tx
+        .query_row(
+            "SELECT spec_hash FROM main.campaigns WHERE id = ?1",
+            [submission.campaign_id],
+            |r| r.get(0),
+        )
+        .map_err(|e| sides.main(e))?;
+    let campaigns: Vec<(String, i64)> = {
+        let shard_err = |e| sides.shard(e);
+        let mut st = tx
+            .prepare("SELECT spec_hash, model_version FROM shard.campaigns")
+            .map_err(shard_err)?;
+        let rows = st
+            .query_map([], |r| Ok((r.get(0)?, r.get(1)?)))
+            .map_err(shard_err)?;
+        rows.collect::<std::result::Result<_, _>>()
+            .map_err(shard_err)?
+    };
+    for (h, m) in &campaigns {
+        if *m != i64::from(MODEL_VERSION) {
+            return Ok(Some(format!(
+                "it was run with model version {m}, this program's is {MODEL_VERSION}"
+            )));
+        }
+        if *h != hash {
+            return Ok(Some(format!(
+                "it holds another campaign (spec hash {}…, this submission's is {}…)",
+                &h[..h.len().min(12)],
+                &hash[..hash.len().min(12)]
+            )));
+        }
+    }
+    Ok(None)
+}
+
+/// The attached shard's jobs, by id, with the step of each one's checkpoint.
+fn read_shard_jobs(tx: &rusqlite::Transaction) -> rusqlite::Result<Vec<ShardJob>> {
+    let mut st = tx.prepare(
+        "SELECT id, model_version, status, steps, attempts, error, wall_seconds, cpu_seconds, host,
+                started_at, finished_at,
+                (SELECT step FROM shard.checkpoints c WHERE c.job_id = j.id)
+         FROM shard.jobs j ORDER BY id",
+    )?;
+    let rows = st.query_map([], |r| {
+        Ok(ShardJob {
+            id: r.get(0)?,
+            model_version: r.get(1)?,
+            status: r.get(2)?,
+            steps: r.get(3)?,
+            attempts: r.get(4)?,
+            error: r.get(5)?,
+            wall_seconds: r.get(6)?,
+            cpu_seconds: r.get(7)?,
+            host: r.get(8)?,
+            started_at: r.get(9)?,
+            finished_at: r.get(10)?,
+            checkpoint_step: r.get(11)?,
+        })
+    })?;
+    rows.collect()
+}
+
+/// Why the shard's jobs are not this task's (a job the manifest gives to no
+/// task of it, or run with another model version), if they are not.
+fn jobs_refusal(shard_jobs: &[ShardJob], job_ids: &HashSet<String>, task: usize) -> Option<String> {
+    for j in shard_jobs {
+        if !job_ids.contains(&j.id) {
+            return Some(format!(
+                "it holds job {} which the manifest does not give to task {task}",
+                j.id
+            ));
+        }
+        if j.model_version != i64::from(MODEL_VERSION) {
+            return Some(format!(
+                "its job {} was run with model version {}, this program's is {MODEL_VERSION}",
+                j.id, j.model_version
+            ));
+        }
+    }
+    None
+}
+
+/// Merge one job of the attached shard into the main database: its new
+/// samples, snapshots and newer checkpoint, then its row.
+fn merge_job(
+    tx: &rusqlite::Transaction,
+    submission: &Submission,
+    task: usize,
+    j: &ShardJob,
+    live: bool,
+    counts: &mut MergeCounts,
+) -> rusqlite::Result<()> {
+    let main_status: JobStatus =
+        tx.query_row("SELECT status FROM main.jobs WHERE id = ?1", [&j.id], |r| {
+            r.get(0)
+        })?;
+    let added = copy_samples(tx, j)?;
+    counts.samples += added;
+    counts.snapshots += super::snapshots::copy_from_shard(tx, &j.id)?;
+    if copy_newer_checkpoint(tx, j)? {
+        counts.checkpoints += 1;
+    }
+    let status = merge_job_row(tx, submission, task, j, live, main_status, added)?;
+    match status {
+        JobStatus::Done => counts.done += 1,
+        JobStatus::Failed => counts.failed += 1,
+        _ => {}
+    }
+    Ok(())
+}
+
+/// Copy the shard's samples of a job past the last step the main database
+/// holds; how many.
+fn copy_samples(tx: &rusqlite::Transaction, j: &ShardJob) -> rusqlite::Result<usize> {
+    let columns = SAMPLE_COLUMNS.join(", ");
+    let last_sample: i64 = tx.query_row(
+        "SELECT COALESCE(MAX(step), -1) FROM main.samples WHERE job_id = ?1",
+        [&j.id],
+        |r| r.get(0),
+    )?;
+    tx.execute(
+        &format!(
+            "INSERT OR IGNORE INTO main.samples ({columns}) SELECT {columns} FROM shard.samples
+             WHERE job_id = ?1 AND step > ?2"
+        ),
+        params![j.id, last_sample],
+    )
+}
+
+/// Copy the shard's checkpoint of a job when it is newer than the main
+/// database's; whether it was.
+fn copy_newer_checkpoint(tx: &rusqlite::Transaction, j: &ShardJob) -> rusqlite::Result<bool> {
+    let main_checkpoint: Option<i64> = tx
+        .query_row(
+            "SELECT step FROM main.checkpoints WHERE job_id = ?1",
+            [&j.id],
+            |r| r.get(0),
+        )
+        .optional()?;
+    let Some(step) = j.checkpoint_step else {
+        return Ok(false);
+    };
+    if main_checkpoint.is_some_and(|m| step <= m) {
+        return Ok(false);
+    }
+    tx.execute(
+        "INSERT OR REPLACE INTO main.checkpoints (job_id, step, phase, bytes, created_at)
+         SELECT job_id, step, phase, bytes, created_at FROM shard.checkpoints WHERE job_id = ?1",
+        [&j.id],
+    )?;
+    Ok(true)
+}
+
+/// A job's row in the main database after a merge: counters added as their
+/// growth since this shard's last merge (`shard_merges`), the shard's status
+/// unless the job is already done (a running job of a task Slurm no longer
+/// runs is pending), the summary of a done job that changed; and what was
+/// merged, for the next merge. Returns the job's status.
+fn merge_job_row(
+    tx: &rusqlite::Transaction,
+    submission: &Submission,
+    task: usize,
+    j: &ShardJob,
+    live: bool,
+    main_status: JobStatus,
+    samples_added: usize,
+) -> rusqlite::Result<JobStatus> {
+    let before: (i64, i64, f64, f64) = tx
+        .query_row(
+            "SELECT steps, attempts, wall_seconds, cpu_seconds FROM main.shard_merges
+             WHERE submission_id = ?1 AND task = ?2 AND job_id = ?3",
+            params![submission.id, task as i64, j.id],
+            |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)),
+        )
+        .optional()?
+        .unwrap_or((0, 0, 0.0, 0.0));
+    // What the shard did since its last merge.
+    let (attempts, wall, cpu) = (
+        (j.attempts - before.1).max(0),
+        (j.wall_seconds - before.2).max(0.0),
+        (j.cpu_seconds - before.3).max(0.0),
+    );
+    let status = match (main_status, j.status) {
+        (JobStatus::Done, _) => JobStatus::Done,
+        (_, JobStatus::Running) if !live => JobStatus::Pending,
+        (_, s) => s,
+    };
+    tx.execute(
+        "UPDATE main.jobs SET steps = MAX(steps, ?2), attempts = attempts + ?3,
+            wall_seconds = wall_seconds + ?4, cpu_seconds = cpu_seconds + ?5,
+            host = COALESCE(?6, host), started_at = COALESCE(started_at, ?7)
+         WHERE id = ?1",
+        params![j.id, j.steps, attempts, wall, cpu, j.host, j.started_at],
+    )?;
+    if main_status != JobStatus::Done {
+        let terminal = matches!(status, JobStatus::Done | JobStatus::Failed);
+        tx.execute(
+            "UPDATE main.jobs SET status = ?2,
+                error = CASE WHEN ?2 = 'failed' THEN ?3 WHEN ?2 = 'done' THEN NULL ELSE error END,
+                finished_at = CASE WHEN ?4 THEN ?5 ELSE finished_at END
+             WHERE id = ?1",
+            params![j.id, status.as_sql(), j.error, terminal, j.finished_at],
+        )?;
+    }
+    // A done job's summary reads all its samples and its time: again
+    // when it has just become done, or either grew.
+    let changed = main_status != JobStatus::Done || samples_added > 0 || wall > 0.0 || cpu > 0.0;
+    if status == JobStatus::Done && changed {
+        write_summary(tx, &j.id)?;
+    }
+    tx.execute(
+        &format!(
+            "INSERT INTO main.shard_merges (submission_id, task, job_id, status, steps, attempts, wall_seconds,
+                cpu_seconds, merged_at)
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, {})
+             ON CONFLICT (submission_id, task, job_id) DO UPDATE SET status = excluded.status,
+                steps = excluded.steps, attempts = excluded.attempts, wall_seconds = excluded.wall_seconds,
+                cpu_seconds = excluded.cpu_seconds, merged_at = excluded.merged_at",
+            now_sql()
+        ),
+        params![
+            submission.id,
+            task as i64,
+            j.id,
+            j.status.as_sql(),
+            j.steps.max(before.0),
+            j.attempts.max(before.1),
+            j.wall_seconds.max(before.2),
+            j.cpu_seconds.max(before.3)
+        ],
+    )?;
+    Ok(status)
 }
 
 /// A job row of a shard.
