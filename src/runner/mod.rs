@@ -222,6 +222,145 @@ pub fn run_campaign(
 ) -> Result<RunReport, RunError> {
     let started = std::time::Instant::now();
     let _lock = lock::CampaignLock::acquire(db)?;
+    let Opened {
+        store,
+        campaign_id,
+        mut jobs,
+        caught_up,
+        groups,
+        rows,
+    } = open_campaign(db, campaign, options)?;
+
+    let mut report = RunReport {
+        added: caught_up.len(),
+        ..Default::default()
+    };
+    if !caught_up.is_empty() {
+        reporter(&Event::JobsAdded {
+            jobs: caught_up,
+            reason: "adaptive seeds decided by earlier runs".into(),
+        });
+    }
+    let tasks = tasks_of(&jobs, 0, &rows, options, &mut report);
+    report.jobs = jobs.len();
+    report.started = tasks.len();
+    reporter(&campaign_started(&rows, &tasks, &report, options));
+    if tasks.is_empty() && !any_group_open(&groups, &store, campaign, &jobs)? {
+        reporter(&Event::CampaignFinished);
+        return Ok(report);
+    }
+    // The main thread reads finished jobs' results for the adaptive rules.
+    let reader = if groups.is_empty() {
+        None
+    } else {
+        Some(Store::open_read_only(db)?)
+    };
+
+    let (threads, feed) = start_threads(db, store, tasks, options, &stop, !groups.is_empty());
+
+    // Reporter: every event until the writer and the workers are gone.
+    let mut rules = AdaptiveFeed {
+        campaign,
+        campaign_id,
+        groups,
+        reader,
+        feed,
+    };
+    for ev in threads.events.iter() {
+        let ended = tally(&ev, &mut report, &jobs, &stop);
+        reporter(&ev);
+        if stop.load(Ordering::SeqCst) {
+            rules.feed = None;
+            continue;
+        }
+        if let Some(index) = ended {
+            rules.job_ended(index, &mut jobs, options, &mut report, &stop, reporter);
+        }
+    }
+    threads.dispatcher.join().expect("dispatcher");
+    let writer_result = threads.writer.join().expect("writer");
+    writer_result.map_err(RunError::Writer)?;
+    report.overhead = overhead(started, &threads.counters);
+    reporter(&Event::CampaignFinished);
+    Ok(report)
+}
+
+/// The threads of a run: the writer, the dispatcher of the worker pool, and
+/// the events of both for the reporter.
+struct Threads {
+    writer: std::thread::JoinHandle<Result<(), String>>,
+    dispatcher: std::thread::JoinHandle<()>,
+    counters: Arc<Counters>,
+    events: crossbeam_channel::Receiver<Event>,
+}
+
+/// The queue and the writer's channel, for an adaptive rule's new jobs.
+type Feed = (
+    crossbeam_channel::Sender<Task>,
+    crossbeam_channel::Sender<DbMsg>,
+);
+
+/// Queue `tasks` and start the writer (which owns `store` from now on) and
+/// the workers; with `keep_feed` (adaptive rules), also the senders new jobs
+/// go through, which keep the workers and then the writer running while held.
+fn start_threads(
+    db: &Path,
+    store: Store,
+    tasks: Vec<Task>,
+    options: &RunOptions,
+    stop: &Arc<AtomicBool>,
+    keep_feed: bool,
+) -> (Threads, Option<Feed>) {
+    let (queue_tx, queue_rx) = unbounded::<Task>();
+    for t in tasks {
+        queue_tx.send(t).expect("queue open");
+    }
+    let (db_tx, db_rx) = bounded::<DbMsg>(4 * options.workers.max(1));
+    let (ev_tx, ev_rx) = unbounded::<Event>();
+    let feed = keep_feed.then(|| (queue_tx.clone(), db_tx.clone()));
+    drop(queue_tx);
+
+    let counters = Arc::new(Counters::default());
+    let writer_events = ev_tx.clone();
+    let writer_counters = counters.clone();
+    let writer = std::thread::Builder::new()
+        .name("sweep-writer".into())
+        .spawn(move || worker::writer_loop(store, db_rx, writer_events, &writer_counters))
+        .expect("spawn writer");
+
+    let dispatcher = spawn_workers(
+        db.to_path_buf(),
+        options,
+        stop.clone(),
+        counters.clone(),
+        queue_rx,
+        db_tx,
+        ev_tx,
+    );
+    let threads = Threads {
+        writer,
+        dispatcher,
+        counters,
+        events: ev_rx,
+    };
+    (threads, feed)
+}
+
+/// A campaign's database opened for a run.
+struct Opened {
+    store: Store,
+    campaign_id: i64,
+    /// The campaign's jobs, with the batches adaptive rules decided before.
+    jobs: Vec<Job>,
+    /// Of them, the jobs those batches added.
+    caught_up: Vec<Job>,
+    groups: Vec<adaptive::Group>,
+    rows: std::collections::HashMap<String, JobRow>,
+}
+
+/// Register the campaign (and the invocation), take back the jobs an
+/// interrupted run left running, and replay the adaptive rules (if on).
+fn open_campaign(db: &Path, campaign: &Campaign, options: &RunOptions) -> Result<Opened, RunError> {
     let mut store = Store::open(db)?;
     let campaign_id = store.register(campaign)?;
     if let Some(inv) = &options.invocation {
@@ -242,20 +381,23 @@ pub fn run_campaign(
         .into_iter()
         .map(|r| (r.id.clone(), r))
         .collect();
+    Ok(Opened {
+        store,
+        campaign_id,
+        jobs,
+        caught_up,
+        groups,
+        rows,
+    })
+}
 
-    let mut report = RunReport {
-        added: caught_up.len(),
-        ..Default::default()
-    };
-    if !caught_up.is_empty() {
-        reporter(&Event::JobsAdded {
-            jobs: caught_up,
-            reason: "adaptive seeds decided by earlier runs".into(),
-        });
-    }
-    let tasks = tasks_of(&jobs, 0, &rows, options, &mut report);
-    report.jobs = jobs.len();
-    report.started = tasks.len();
+/// The run's first event: what there is, what runs, and the work already done.
+fn campaign_started(
+    rows: &std::collections::HashMap<String, JobRow>,
+    tasks: &[Task],
+    report: &RunReport,
+    options: &RunOptions,
+) -> Event {
     let cost_of = |status: JobStatus| {
         rows.values()
             .filter(|r| (r.status == JobStatus::Done) == (status == JobStatus::Done))
@@ -268,142 +410,135 @@ pub fn run_campaign(
             })
             .sum::<f64>()
     };
-    reporter(&Event::CampaignStarted {
-        jobs: jobs.len(),
+    Event::CampaignStarted {
+        jobs: report.jobs,
         to_run: tasks.len(),
         already_done: report.already_done,
         skipped_failed: report.skipped_failed,
         workers: options.workers,
         done_cost: cost_of(JobStatus::Done),
         partial_cost: cost_of(JobStatus::Pending),
-    });
-    let open_groups = |store: &Store, jobs: &[Job]| -> Result<bool, StoreError> {
-        for g in &groups {
-            let e = g.evaluate(store, campaign, jobs)?;
-            if matches!(
-                e.decision,
-                adaptive::Decision::Waiting | adaptive::Decision::More(_)
-            ) {
-                return Ok(true);
-            }
-        }
-        Ok(false)
-    };
-    if tasks.is_empty() && !open_groups(&store, &jobs)? {
-        reporter(&Event::CampaignFinished);
-        return Ok(report);
     }
-    // The main thread reads finished jobs' results for the adaptive rules.
-    let reader = if groups.is_empty() {
-        None
-    } else {
-        Some(Store::open_read_only(db)?)
-    };
+}
 
-    let (queue_tx, queue_rx) = unbounded::<Task>();
-    for t in tasks {
-        queue_tx.send(t).expect("queue open");
-    }
-    let (db_tx, db_rx) = bounded::<DbMsg>(4 * options.workers.max(1));
-    let (ev_tx, ev_rx) = unbounded::<Event>();
-    // Held while an adaptive rule may still add jobs; dropping both lets the
-    // workers and then the writer finish.
-    let mut feed = if groups.is_empty() {
-        None
-    } else {
-        Some((queue_tx.clone(), db_tx.clone()))
-    };
-    drop(queue_tx);
-
-    let counters = Arc::new(Counters::default());
-    let writer_events = ev_tx.clone();
-    let writer_counters = counters.clone();
-    let writer = std::thread::Builder::new()
-        .name("sweep-writer".into())
-        .spawn(move || worker::writer_loop(store, db_rx, writer_events, &writer_counters))
-        .expect("spawn writer");
-
-    let dispatcher = spawn_workers(
-        db.to_path_buf(),
-        options,
-        stop.clone(),
-        counters.clone(),
-        queue_rx,
-        db_tx,
-        ev_tx,
-    );
-
-    // Reporter: every event until the writer and the workers are gone.
-    for ev in ev_rx.iter() {
-        let ended = match &ev {
-            Event::JobFinished { index, .. } => {
-                report.finished += 1;
-                Some(*index)
-            }
-            Event::JobFailed { index, error } => {
-                report
-                    .failed
-                    .push((job_label(&jobs[*index]), error.clone()));
-                Some(*index)
-            }
-            Event::JobInterrupted { .. } => {
-                report.interrupted += 1;
-                None
-            }
-            Event::StoreFailed { .. } => {
-                stop.store(true, Ordering::SeqCst);
-                None
-            }
-            _ => None,
-        };
-        reporter(&ev);
-        if stop.load(Ordering::SeqCst) {
-            feed = None;
-            continue;
+/// Whether an adaptive rule may still add jobs (it waits for results, or asks for more).
+fn any_group_open(
+    groups: &[adaptive::Group],
+    store: &Store,
+    campaign: &Campaign,
+    jobs: &[Job],
+) -> Result<bool, StoreError> {
+    for g in groups {
+        let e = g.evaluate(store, campaign, jobs)?;
+        if matches!(
+            e.decision,
+            adaptive::Decision::Waiting | adaptive::Decision::More(_)
+        ) {
+            return Ok(true);
         }
-        let (Some(index), Some(reader), Some((queue, db))) = (ended, &reader, &feed) else {
-            continue;
+    }
+    Ok(false)
+}
+
+/// Count an event into the report (a database failure raises `stop`); the
+/// index of the job it ended, if it ended one.
+fn tally(ev: &Event, report: &mut RunReport, jobs: &[Job], stop: &AtomicBool) -> Option<usize> {
+    match ev {
+        Event::JobFinished { index, .. } => {
+            report.finished += 1;
+            Some(*index)
+        }
+        Event::JobFailed { index, error } => {
+            report
+                .failed
+                .push((job_label(&jobs[*index]), error.clone()));
+            Some(*index)
+        }
+        Event::JobInterrupted { .. } => {
+            report.interrupted += 1;
+            None
+        }
+        Event::StoreFailed { .. } => {
+            stop.store(true, Ordering::SeqCst);
+            None
+        }
+        _ => None,
+    }
+}
+
+/// The adaptive rules during a run: batches are added as jobs end, while
+/// `feed` is held.
+struct AdaptiveFeed<'a> {
+    campaign: &'a Campaign,
+    campaign_id: i64,
+    groups: Vec<adaptive::Group>,
+    /// Reads finished jobs' results (None without adaptive rules).
+    reader: Option<Store>,
+    /// The queue and the writer's channel, held while an adaptive rule may
+    /// still add jobs; dropping them lets the workers and then the writer finish.
+    feed: Option<Feed>,
+}
+
+impl AdaptiveFeed<'_> {
+    /// After job `index` ended: its group's rule adds what it asks for; the
+    /// feed is dropped when no rule can add more. A failure here stops the
+    /// run cleanly (running jobs checkpoint).
+    fn job_ended(
+        &mut self,
+        index: usize,
+        jobs: &mut Vec<Job>,
+        options: &RunOptions,
+        report: &mut RunReport,
+        stop: &AtomicBool,
+        reporter: &mut dyn FnMut(&Event),
+    ) {
+        let (Some(reader), Some((queue, db))) = (&self.reader, &self.feed) else {
+            return;
         };
-        let Some(group) = groups.iter().find(|g| g.holds(campaign, &jobs[index])) else {
-            continue;
+        let Some(group) = self
+            .groups
+            .iter()
+            .find(|g| g.holds(self.campaign, &jobs[index]))
+        else {
+            return;
         };
-        // A failure here stops the run cleanly (running jobs checkpoint).
         let open = add_batches(
             group,
             reader,
-            campaign,
-            campaign_id,
-            &mut jobs,
+            self.campaign,
+            self.campaign_id,
+            jobs,
             options,
-            &mut report,
+            report,
             (queue, db),
             reporter,
         )
-        .and_then(|()| open_groups(reader, &jobs).map_err(|e| e.to_string()));
+        .and_then(|()| {
+            any_group_open(&self.groups, reader, self.campaign, jobs).map_err(|e| e.to_string())
+        });
         match open {
             Ok(true) => {}
-            Ok(false) => feed = None,
+            Ok(false) => self.feed = None,
             Err(message) => {
                 stop.store(true, Ordering::SeqCst);
                 reporter(&Event::StoreFailed {
                     message: format!("adaptive seeds: {message}"),
                 });
-                feed = None;
+                self.feed = None;
             }
         }
     }
-    dispatcher.join().expect("dispatcher");
-    let writer_result = writer.join().expect("writer");
-    writer_result.map_err(RunError::Writer)?;
+}
+
+/// Where the time of a run went, from its counters.
+fn overhead(started: std::time::Instant, counters: &Counters) -> Overhead {
     let secs = |c: &std::sync::atomic::AtomicU64| c.load(Ordering::Relaxed) as f64 * 1e-9;
-    report.overhead = Overhead {
+    Overhead {
         wall_seconds: started.elapsed().as_secs_f64(),
         worker_seconds: secs(&counters.worker_ns),
         worker_overhead_seconds: secs(&counters.worker_overhead_ns),
         writer_seconds: secs(&counters.writer_ns),
-    };
-    reporter(&Event::CampaignFinished);
-    Ok(report)
+    }
 }
 
 /// The worker pool, driven from a dispatcher thread: `options.workers`
