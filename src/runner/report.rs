@@ -172,41 +172,8 @@ impl Reporter {
                     b.campaign.reset_eta();
                 }
             }
-            Event::JobsAdded { jobs, reason } => {
-                let cost: f64 = jobs.iter().map(|j| j.cost).sum();
-                self.total_cost += cost;
-                self.to_run += jobs.len();
-                self.jobs.extend(jobs.iter().cloned());
-                if let Some(b) = &self.bars {
-                    b.campaign
-                        .set_length((self.total_cost / UNIT).ceil() as u64);
-                }
-                self.line(format!("{reason} ({} job(s) added)", jobs.len()));
-            }
-            Event::JobStarted { index, resumed_at } => {
-                let j = &self.jobs[*index];
-                let frac = resumed_at.map_or(0.0, |s| s as f64 / j.total_steps.max(1) as f64);
-                self.done_cost -= frac * j.cost;
-                self.running.insert(*index, frac * j.cost);
-                if let Some(b) = &mut self.bars {
-                    let bar = b.multi.add(ProgressBar::new_spinner());
-                    bar.set_style(
-                        ProgressStyle::with_template("  {prefix:>14} {msg}").expect("template"),
-                    );
-                    bar.set_prefix(job_label(j));
-                    bar.set_message(match resumed_at {
-                        Some(s) => format!("resumed at step {s}"),
-                        None => "starting".into(),
-                    });
-                    b.jobs.insert(*index, bar);
-                }
-                match resumed_at {
-                    Some(step) => {
-                        self.detail(format!("resume {} at step {step}", self.label(*index)))
-                    }
-                    None => self.record(&format!("start {}", self.label(*index))),
-                }
-            }
+            Event::JobsAdded { jobs, reason } => self.jobs_added(jobs, reason),
+            Event::JobStarted { index, resumed_at } => self.job_started(*index, *resumed_at),
             Event::JobProgress {
                 index,
                 step,
@@ -239,21 +206,7 @@ impl Reporter {
                 index,
                 wall_seconds,
                 steps,
-            } => {
-                let j = &self.jobs[*index];
-                self.running.remove(index);
-                self.done_cost += j.cost;
-                self.finished += 1;
-                self.remove_bar(*index);
-                self.line(format!(
-                    "done {} ({} steps) in {} [{}/{}]",
-                    self.label(*index),
-                    steps,
-                    human_duration(*wall_seconds),
-                    self.finished + self.failed,
-                    self.to_run
-                ));
-            }
+            } => self.job_finished(*index, *wall_seconds, *steps),
             Event::JobFailed { index, error } => {
                 self.running.remove(index);
                 self.failed += 1;
@@ -277,6 +230,58 @@ impl Reporter {
                 }
             }
         }
+    }
+
+    /// An adaptive rule added jobs: they count into the total and the bar.
+    fn jobs_added(&mut self, jobs: &[Job], reason: &str) {
+        let cost: f64 = jobs.iter().map(|j| j.cost).sum();
+        self.total_cost += cost;
+        self.to_run += jobs.len();
+        self.jobs.extend(jobs.iter().cloned());
+        if let Some(b) = &self.bars {
+            b.campaign
+                .set_length((self.total_cost / UNIT).ceil() as u64);
+        }
+        self.line(format!("{reason} ({} job(s) added)", jobs.len()));
+    }
+
+    /// A job started (or resumed at a step): its own bar, its work so far
+    /// moved from done to running.
+    fn job_started(&mut self, index: usize, resumed_at: Option<u64>) {
+        let j = &self.jobs[index];
+        let frac = resumed_at.map_or(0.0, |s| s as f64 / j.total_steps.max(1) as f64);
+        self.done_cost -= frac * j.cost;
+        self.running.insert(index, frac * j.cost);
+        if let Some(b) = &mut self.bars {
+            let bar = b.multi.add(ProgressBar::new_spinner());
+            bar.set_style(ProgressStyle::with_template("  {prefix:>14} {msg}").expect("template"));
+            bar.set_prefix(job_label(j));
+            bar.set_message(match resumed_at {
+                Some(s) => format!("resumed at step {s}"),
+                None => "starting".into(),
+            });
+            b.jobs.insert(index, bar);
+        }
+        match resumed_at {
+            Some(step) => self.detail(format!("resume {} at step {step}", self.label(index))),
+            None => self.record(&format!("start {}", self.label(index))),
+        }
+    }
+
+    fn job_finished(&mut self, index: usize, wall_seconds: f64, steps: u64) {
+        let j = &self.jobs[index];
+        self.running.remove(&index);
+        self.done_cost += j.cost;
+        self.finished += 1;
+        self.remove_bar(index);
+        self.line(format!(
+            "done {} ({} steps) in {} [{}/{}]",
+            self.label(index),
+            steps,
+            human_duration(wall_seconds),
+            self.finished + self.failed,
+            self.to_run
+        ));
     }
 
     fn remove_bar(&mut self, index: usize) {
