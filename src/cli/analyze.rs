@@ -285,6 +285,20 @@ fn criterion_value(g: &analysis::ratelaw::Goodness) -> String {
 /// The tables of a report, as text.
 pub fn render(r: &AnalysisReport) -> String {
     let mut o = String::new();
+    render_rates(&mut o, r);
+    render_relaxation(&mut o, r);
+    match &r.rate_law {
+        None => {
+            let _ = writeln!(o, "\nRate law: not fitted (see notes)");
+        }
+        Some(l) => render_rate_law(&mut o, l),
+    }
+    render_asymptote(&mut o, r);
+    o
+}
+
+/// The campaign's rates and jobs, and the analysis's notes.
+fn render_rates(o: &mut String, r: &AnalysisReport) {
     let done: usize = r.rates.iter().map(|x| x.jobs_done).sum();
     let expected: usize = r.rates.iter().map(|x| x.jobs_expected).sum();
     let _ = writeln!(
@@ -311,6 +325,10 @@ pub fn render(r: &AnalysisReport) -> String {
             let _ = writeln!(o, "  - {n}");
         }
     }
+}
+
+/// The relaxation fits, one row per rate.
+fn render_relaxation(o: &mut String, r: &AnalysisReport) {
     let _ = writeln!(o, "\nRelaxation p(t) = p₀ + p₁ e^(−t/τ₁) + p₂ e^(−t/τ₂)   (value ± fit 1σ [bootstrap 1σ]; MPa, ns)");
     let _ = writeln!(
         o,
@@ -340,85 +358,86 @@ pub fn render(r: &AnalysisReport) -> String {
             let _ = writeln!(o, "       {}", x.note);
         }
     }
-    match &r.rate_law {
-        None => {
-            let _ = writeln!(o, "\nRate law: not fitted (see notes)");
-        }
-        Some(l) => {
-            let _ = writeln!(
-                o,
-                "\nRate law Δp(ρ, v) = p(ρ, v) − p(ρ, {}) = c_v (ρ − ρ₀)^β over ρ in [{:.3}, {:.3}]",
-                l.reference, l.window[0], l.window[1]
-            );
-            let _ = writeln!(
-                o,
-                "  β = {}   (χ² = {:.3e}, {} dof)",
-                pm(l.stage1.beta, l.stage1.beta_err, l.beta_bootstrap_err),
-                l.stage1.chi2,
-                l.stage1.dof
-            );
-            let _ = writeln!(o, "  {:<6} {:>12} {:>30}", "rate", "v (1/s)", "c_v (MPa)");
-            for c in &l.coefficients {
-                let _ = writeln!(
-                    o,
-                    "  {:<6} {:>12.3e} {:>30}",
-                    c.rate,
-                    c.strain_rate_per_s,
-                    pm(c.c_mpa, c.c_err, c.c_bootstrap_err)
-                );
-            }
-            let law = &l.law;
-            let _ = writeln!(
-                o,
-                "  c_v = c₀ + k_v v^α: α = {}{}, profile 1σ [{:.4}, {:.4}]",
-                pm(law.alpha, law.alpha_err, l.alpha_bootstrap_err),
-                if law.alpha_fixed {
-                    " (fixed)"
-                } else if law.alpha_at_bound {
-                    " (at the bound of its range: the power law degenerates)"
-                } else {
-                    ""
-                },
-                law.alpha_interval[0],
-                law.alpha_interval[1]
-            );
-            let _ = writeln!(
-                o,
-                "  k_v = {:.4e} ± {:.2e} MPa s^α, c₀ = −k_v v_ref^α = {}",
-                l.k_v,
-                l.k_v_err,
-                pm(l.c0_mpa, l.c0_err, f64::NAN)
-            );
-            let _ = writeln!(
-                o,
-                "  power law: χ² = {:.4e}, {}; logarithmic c_v = K ln(v/v_ref): K = {}, χ² = {:.4e}, {}; preferred: {} (by {})",
-                law.goodness.chi2,
-                criterion_value(&law.goodness),
-                pm(law.log_k, law.log_k_err, f64::NAN),
-                law.log_goodness.chi2,
-                criterion_value(&law.log_goodness),
-                l.preferred,
-                if l.criterion.is_empty() { "AICc" } else { &l.criterion }
-            );
-            let _ = writeln!(o, "  dynamic − static pressure p(ρ, v) − p_stat(ρ), MPa:");
-            let _ = writeln!(
-                o,
-                "  {:<8} {:<6} {:>12} {:>22} {:>12}",
-                "density", "rate", "v (1/s)", "data", "model"
-            );
-            for d in &l.dynamic {
-                let _ = writeln!(
-                    o,
-                    "  {:<8.3} {:<6} {:>12.3e} {:>22} {:>12.2}",
-                    d.density,
-                    d.rate,
-                    d.strain_rate_per_s,
-                    pm(d.data_mpa, d.data_err, f64::NAN),
-                    d.model_mpa
-                );
-            }
-        }
+}
+
+/// The rate law: β, c_v per rate, the law of c_v and the dynamic pressure.
+fn render_rate_law(o: &mut String, l: &analysis::RateLaw) {
+    let _ = writeln!(
+        o,
+        "\nRate law Δp(ρ, v) = p(ρ, v) − p(ρ, {}) = c_v (ρ − ρ₀)^β over ρ in [{:.3}, {:.3}]",
+        l.reference, l.window[0], l.window[1]
+    );
+    let _ = writeln!(
+        o,
+        "  β = {}   (χ² = {:.3e}, {} dof)",
+        pm(l.stage1.beta, l.stage1.beta_err, l.beta_bootstrap_err),
+        l.stage1.chi2,
+        l.stage1.dof
+    );
+    let _ = writeln!(o, "  {:<6} {:>12} {:>30}", "rate", "v (1/s)", "c_v (MPa)");
+    for c in &l.coefficients {
+        let _ = writeln!(
+            o,
+            "  {:<6} {:>12.3e} {:>30}",
+            c.rate,
+            c.strain_rate_per_s,
+            pm(c.c_mpa, c.c_err, c.c_bootstrap_err)
+        );
     }
+    let law = &l.law;
+    let _ = writeln!(
+        o,
+        "  c_v = c₀ + k_v v^α: α = {}{}, profile 1σ [{:.4}, {:.4}]",
+        pm(law.alpha, law.alpha_err, l.alpha_bootstrap_err),
+        if law.alpha_fixed {
+            " (fixed)"
+        } else if law.alpha_at_bound {
+            " (at the bound of its range: the power law degenerates)"
+        } else {
+            ""
+        },
+        law.alpha_interval[0],
+        law.alpha_interval[1]
+    );
+    let _ = writeln!(
+        o,
+        "  k_v = {:.4e} ± {:.2e} MPa s^α, c₀ = −k_v v_ref^α = {}",
+        l.k_v,
+        l.k_v_err,
+        pm(l.c0_mpa, l.c0_err, f64::NAN)
+    );
+    let _ = writeln!(
+        o,
+        "  power law: χ² = {:.4e}, {}; logarithmic c_v = K ln(v/v_ref): K = {}, χ² = {:.4e}, {}; preferred: {} (by {})",
+        law.goodness.chi2,
+        criterion_value(&law.goodness),
+        pm(law.log_k, law.log_k_err, f64::NAN),
+        law.log_goodness.chi2,
+        criterion_value(&law.log_goodness),
+        l.preferred,
+        if l.criterion.is_empty() { "AICc" } else { &l.criterion }
+    );
+    let _ = writeln!(o, "  dynamic − static pressure p(ρ, v) − p_stat(ρ), MPa:");
+    let _ = writeln!(
+        o,
+        "  {:<8} {:<6} {:>12} {:>22} {:>12}",
+        "density", "rate", "v (1/s)", "data", "model"
+    );
+    for d in &l.dynamic {
+        let _ = writeln!(
+            o,
+            "  {:<8.3} {:<6} {:>12.3e} {:>22} {:>12.2}",
+            d.density,
+            d.rate,
+            d.strain_rate_per_s,
+            pm(d.data_mpa, d.data_err, f64::NAN),
+            d.model_mpa
+        );
+    }
+}
+
+/// The high-density asymptote and the density errors against it.
+fn render_asymptote(o: &mut String, r: &AnalysisReport) {
     match &r.asymptote {
         None => {
             let _ = writeln!(o, "\nAsymptote: not computed (see notes)");
@@ -453,5 +472,4 @@ pub fn render(r: &AnalysisReport) -> String {
             }
         }
     }
-    o
 }

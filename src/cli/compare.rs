@@ -7,11 +7,11 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::analyze::{select, variant_name, Format};
-use crate::analysis::compare::{self, CompareReport, VariantData, Verdict};
+use super::analyze::{select, variant_name, Format, Selection};
+use crate::analysis::compare::{self, CompareReport, Comparison, VariantData, Verdict};
 use crate::analysis::observables::Observable;
 use crate::analysis::relaxation::RelaxationModel;
-use crate::analysis::{self, AnalysisOptions};
+use crate::analysis::{self, AnalysisOptions, AnalysisReport};
 use crate::plot;
 use crate::sweep::spec::tolerance_of;
 
@@ -103,35 +103,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
             stored.name
         );
     }
-    let labels: Vec<String> = stored
-        .variants
-        .iter()
-        .map(|v| variant_name(&v.label))
-        .collect();
-    let (reference, source) = match (&args.reference, &stored.spec.compare.reference) {
-        (Some(r), _) => (r.clone(), "command line"),
-        (None, Some(r)) => (r.clone(), "spec"),
-        (None, None) => (
-            stored.variants[0].label.clone(),
-            "first value of every axis",
-        ),
-    };
-    let Some(reference_index) = selection
-        .variants
-        .iter()
-        .position(|(v, _)| v.label == reference)
-    else {
-        if stored.variants.iter().any(|v| v.label == reference) {
-            anyhow::bail!(
-                "--reference: variant {reference:?} has no finished job yet: nothing to compare with"
-            );
-        }
-        anyhow::bail!(
-            "--reference: campaign {} has no variant {reference:?} (variants: {})",
-            stored.name,
-            labels.join(", ")
-        );
-    };
+    let (reference_index, source) = reference(args, &selection)?;
     let options = AnalysisOptions {
         bootstrap: args.bootstrap,
         ..AnalysisOptions::default()
@@ -139,36 +111,10 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     let inputs: Vec<VariantData> = selection
         .variants
         .iter()
-        .map(|(v, data)| {
-            let report = analysis::analyze(data, &options);
-            let se = |boot: f64, fit: f64| if boot.is_finite() { boot } else { fit };
-            // Both amplitudes at least twice their error: the relaxation has
-            // two stages whose time scales mean something.
-            let significant = |f: &crate::analysis::RelaxationResult| {
-                let (b, x) = (f.bootstrap_err, &f.fit);
-                x.p1.abs() > 2.0 * se(b[1], x.p1_err) && x.p2.abs() > 2.0 * se(b[3], x.p2_err)
-            };
-            let relaxation_times = report
-                .relaxation_fits
-                .iter()
-                .filter(|f| f.fit.model == RelaxationModel::TwoExponentials && significant(f))
-                .map(|f| {
-                    (
-                        f.rate.clone(),
-                        [
-                            f.fit.tau1_ns,
-                            se(f.bootstrap_err[2], f.fit.tau1_err),
-                            f.fit.tau2_ns,
-                            se(f.bootstrap_err[4], f.fit.tau2_err),
-                        ],
-                    )
-                })
-                .collect();
-            VariantData {
-                label: v.label.clone(),
-                data: data.clone(),
-                relaxation_times,
-            }
+        .map(|(v, data)| VariantData {
+            label: v.label.clone(),
+            data: data.clone(),
+            relaxation_times: relaxation_times(&analysis::analyze(data, &options)),
         })
         .collect();
     let spec_defaults = &stored.spec.compare;
@@ -188,30 +134,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         &Observable::ALL,
         &tolerance,
     );
-    for (label, why) in &selection.empty {
-        report.notes.push(format!(
-            "variant {}: {why}: not compared",
-            variant_name(label)
-        ));
-    }
-    let without_times: Vec<String> = inputs
-        .iter()
-        .flat_map(|v| {
-            v.data
-                .rates
-                .iter()
-                .filter(|r| !r.jobs.is_empty())
-                .filter(|r| !v.relaxation_times.iter().any(|(n, _)| *n == r.name))
-                .map(|r| format!("{} {}", variant_name(&v.label), r.name))
-                .collect::<Vec<_>>()
-        })
-        .collect();
-    if !without_times.is_empty() {
-        report.notes.push(format!(
-            "τ₁, τ₂ not compared where a relaxation has no two-exponential fit with both amplitudes above twice their error: {}",
-            without_times.join(", ")
-        ));
-    }
+    add_notes(&mut report, &selection.empty, &inputs);
     let options_json = serde_json::json!({
         "reference": report.reference,
         "reference_source": source,
@@ -236,6 +159,100 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The reference variant (`--reference`, else the spec's, else the first
+/// value of every axis) as an index into the selection's variants, and
+/// where it came from.
+fn reference(args: &CompareArgs, selection: &Selection) -> anyhow::Result<(usize, &'static str)> {
+    let stored = &selection.campaign;
+    let (reference, source) = match (&args.reference, &stored.spec.compare.reference) {
+        (Some(r), _) => (r.clone(), "command line"),
+        (None, Some(r)) => (r.clone(), "spec"),
+        (None, None) => (
+            stored.variants[0].label.clone(),
+            "first value of every axis",
+        ),
+    };
+    if let Some(index) = selection
+        .variants
+        .iter()
+        .position(|(v, _)| v.label == reference)
+    {
+        return Ok((index, source));
+    }
+    if stored.variants.iter().any(|v| v.label == reference) {
+        anyhow::bail!(
+            "--reference: variant {reference:?} has no finished job yet: nothing to compare with"
+        );
+    }
+    let labels: Vec<String> = stored
+        .variants
+        .iter()
+        .map(|v| variant_name(&v.label))
+        .collect();
+    anyhow::bail!(
+        "--reference: campaign {} has no variant {reference:?} (variants: {})",
+        stored.name,
+        labels.join(", ")
+    );
+}
+
+/// τ₁ and τ₂ with their standard errors (bootstrap where there is one), per
+/// rate, where the relaxation's fit has two exponentials whose amplitudes
+/// are both at least twice their error: two stages whose time scales mean
+/// something.
+fn relaxation_times(report: &AnalysisReport) -> Vec<(String, [f64; 4])> {
+    let se = |boot: f64, fit: f64| if boot.is_finite() { boot } else { fit };
+    let significant = |f: &crate::analysis::RelaxationResult| {
+        let (b, x) = (f.bootstrap_err, &f.fit);
+        x.p1.abs() > 2.0 * se(b[1], x.p1_err) && x.p2.abs() > 2.0 * se(b[3], x.p2_err)
+    };
+    report
+        .relaxation_fits
+        .iter()
+        .filter(|f| f.fit.model == RelaxationModel::TwoExponentials && significant(f))
+        .map(|f| {
+            (
+                f.rate.clone(),
+                [
+                    f.fit.tau1_ns,
+                    se(f.bootstrap_err[2], f.fit.tau1_err),
+                    f.fit.tau2_ns,
+                    se(f.bootstrap_err[4], f.fit.tau2_err),
+                ],
+            )
+        })
+        .collect()
+}
+
+/// The report's notes on what is not compared: variants without a finished
+/// job, and rates without relaxation times.
+fn add_notes(report: &mut CompareReport, empty: &[(String, String)], inputs: &[VariantData]) {
+    for (label, why) in empty {
+        report.notes.push(format!(
+            "variant {}: {why}: not compared",
+            variant_name(label)
+        ));
+    }
+    let without_times: Vec<String> = inputs
+        .iter()
+        .flat_map(|v| {
+            v.data
+                .rates
+                .iter()
+                .filter(|r| !r.jobs.is_empty())
+                .filter(|r| !v.relaxation_times.iter().any(|(n, _)| *n == r.name))
+                .map(|r| format!("{} {}", variant_name(&v.label), r.name))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    if !without_times.is_empty() {
+        report.notes.push(format!(
+            "τ₁, τ₂ not compared where a relaxation has no two-exponential fit with both amplitudes above twice their error: {}",
+            without_times.join(", ")
+        ));
+    }
+}
+
 /// A number with the digits its uncertainty warrants.
 fn num(v: f64, scale: f64) -> String {
     if !v.is_finite() {
@@ -257,24 +274,7 @@ fn num(v: f64, scale: f64) -> String {
 /// The report as tables: one per rate, then the costs.
 pub fn render(r: &CompareReport) -> String {
     let mut o = String::new();
-    let _ = writeln!(
-        o,
-        "campaign {}: variants against the reference {} ({})",
-        r.campaign,
-        variant_name(&r.reference),
-        r.reference_source
-    );
-    let _ = writeln!(
-        o,
-        "difference = variant − reference ± its standard error: paired over common seeds where both variants \
-         start from the same initial structures (test P), else Welch (W); bootstrap over seeds for τ (B). \
-         equivalent: the 90% CI lies inside ±δ; different: p < 0.05 after Holm–Bonferroni over {} comparisons; \
-         otherwise undecided, with the seeds per side that would decide it; r: correlation of the per-seed values",
-        r.tests
-    );
-    for n in &r.notes {
-        let _ = writeln!(o, "note: {n}");
-    }
+    render_header(&mut o, r);
     let width = r
         .costs
         .iter()
@@ -307,58 +307,91 @@ pub fn render(r: &CompareReport) -> String {
             "r"
         );
         for c in r.comparisons.iter().filter(|c| c.rate == rate) {
-            let e = c.difference_se;
-            let unit = c.observable.unit();
-            let verdict = match (c.verdict, c.seeds_needed) {
-                (Verdict::Undecided, Some(n)) => format!("undecided ({n} seeds)"),
-                (Verdict::Undecided, None) if c.observable.per_job() && c.value.n >= 2 => {
-                    "undecided (> 1e5 seeds)".into()
-                }
-                (v, _) => v.name().to_string(),
-            };
-            let _ = writeln!(
-                o,
-                "{:<width$} {:<10} {:>20} {:>20} {:>1} {:>22} {:>8} {:>24} {:>14} {:<10} {:>6}",
-                c.variant,
-                c.observable.name(),
-                format!(
-                    "{} ± {} ({})",
-                    num(c.reference.mean, c.reference.sem),
-                    num(c.reference.sem, c.reference.sem),
-                    c.reference.n
-                ),
-                format!(
-                    "{} ± {} ({})",
-                    num(c.value.mean, c.value.sem),
-                    num(c.value.sem, c.value.sem),
-                    c.value.n
-                ),
-                match c.test.as_str() {
-                    "paired" => "P",
-                    "welch" => "W",
-                    _ => "B",
-                },
-                format!("{} ± {} {unit}", num(c.difference, e), num(e, e)),
-                if c.tolerance_rule.ends_with("points") {
-                    // An absolute tolerance: a percentage of a percentage
-                    // says nothing.
-                    "-".to_string()
-                } else {
-                    format!(
-                        "{}%",
-                        num(
-                            100.0 * c.relative_difference,
-                            100.0 * e / c.reference.mean.abs(),
-                        )
-                    )
-                },
-                format!("[{}, {}]", num(c.ci90[0], e), num(c.ci90[1], e)),
-                format!("±{} ({})", num(c.tolerance, c.tolerance), c.tolerance_rule),
-                verdict,
-                c.paired_r.map_or("-".into(), |x| format!("{x:.2}"))
-            );
+            render_comparison(&mut o, c, width);
         }
     }
+    render_costs(&mut o, r, width);
+    o
+}
+
+/// What is compared with what, and how the verdicts are reached; the notes.
+fn render_header(o: &mut String, r: &CompareReport) {
+    let _ = writeln!(
+        o,
+        "campaign {}: variants against the reference {} ({})",
+        r.campaign,
+        variant_name(&r.reference),
+        r.reference_source
+    );
+    let _ = writeln!(
+        o,
+        "difference = variant − reference ± its standard error: paired over common seeds where both variants \
+         start from the same initial structures (test P), else Welch (W); bootstrap over seeds for τ (B). \
+         equivalent: the 90% CI lies inside ±δ; different: p < 0.05 after Holm–Bonferroni over {} comparisons; \
+         otherwise undecided, with the seeds per side that would decide it; r: correlation of the per-seed values",
+        r.tests
+    );
+    for n in &r.notes {
+        let _ = writeln!(o, "note: {n}");
+    }
+}
+
+/// One row of a rate's table: an observable of a variant against the reference.
+fn render_comparison(o: &mut String, c: &Comparison, width: usize) {
+    let e = c.difference_se;
+    let unit = c.observable.unit();
+    let verdict = match (c.verdict, c.seeds_needed) {
+        (Verdict::Undecided, Some(n)) => format!("undecided ({n} seeds)"),
+        (Verdict::Undecided, None) if c.observable.per_job() && c.value.n >= 2 => {
+            "undecided (> 1e5 seeds)".into()
+        }
+        (v, _) => v.name().to_string(),
+    };
+    let _ = writeln!(
+        o,
+        "{:<width$} {:<10} {:>20} {:>20} {:>1} {:>22} {:>8} {:>24} {:>14} {:<10} {:>6}",
+        c.variant,
+        c.observable.name(),
+        format!(
+            "{} ± {} ({})",
+            num(c.reference.mean, c.reference.sem),
+            num(c.reference.sem, c.reference.sem),
+            c.reference.n
+        ),
+        format!(
+            "{} ± {} ({})",
+            num(c.value.mean, c.value.sem),
+            num(c.value.sem, c.value.sem),
+            c.value.n
+        ),
+        match c.test.as_str() {
+            "paired" => "P",
+            "welch" => "W",
+            _ => "B",
+        },
+        format!("{} ± {} {unit}", num(c.difference, e), num(e, e)),
+        if c.tolerance_rule.ends_with("points") {
+            // An absolute tolerance: a percentage of a percentage
+            // says nothing.
+            "-".to_string()
+        } else {
+            format!(
+                "{}%",
+                num(
+                    100.0 * c.relative_difference,
+                    100.0 * e / c.reference.mean.abs(),
+                )
+            )
+        },
+        format!("[{}, {}]", num(c.ci90[0], e), num(c.ci90[1], e)),
+        format!("±{} ({})", num(c.tolerance, c.tolerance), c.tolerance_rule),
+        verdict,
+        c.paired_r.map_or("-".into(), |x| format!("{x:.2}"))
+    );
+}
+
+/// The costs' table: CPU and wall time per job, speed-up against the reference.
+fn render_costs(o: &mut String, r: &CompareReport, width: usize) {
     let _ = writeln!(
         o,
         "\ncost (CPU time of the worker thread per job; speed-up against the reference)"
@@ -385,5 +418,4 @@ pub fn render(r: &CompareReport) -> String {
             c.speedup
         );
     }
-    o
 }
