@@ -12,8 +12,8 @@ use super::{default_db, resolve_db, workers};
 use crate::engine::PhasePlan;
 use crate::runner::report::{human_duration, Reporter};
 use crate::runner::{self, adaptive, calibrate, RunOptions};
-use crate::store::{JobStatus, Store};
-use crate::sweep::{Campaign, SeedSelection};
+use crate::store::{CampaignRow, JobStatus, RateProgress, Store};
+use crate::sweep::{AdaptiveSeeds, Campaign, RateSpec, SeedSelection, Variant};
 
 #[derive(Debug, Args)]
 pub struct PlanArgs {
@@ -146,6 +146,25 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
     let campaign = Campaign::load(&args.spec)?;
     warn(&campaign);
     let workers = workers(args.jobs)?;
+    print_plan_header(args, &campaign)?;
+    let mut calibrations = Calibrations {
+        enabled: !args.no_calibrate,
+        scenes: Vec::new(),
+    };
+    let table = print_rate_table(&campaign, &mut calibrations)?;
+    print_plan_total(&campaign, &table.adaptive_rates)?;
+    if let Some(db) = &args.db {
+        remaining(&campaign, db, &table.job_seconds, workers)?;
+    }
+    if args.slurm && (args.tasks == 0 || args.cpus_per_task == 0) {
+        bail!("--tasks and --cpus-per-task: must be at least 1");
+    }
+    print_calibrations(&campaign, &calibrations)?;
+    print_makespans(args, &campaign, &calibrations, &table.job_seconds, workers)?;
+    Ok(())
+}
+
+fn print_plan_header(args: &PlanArgs, campaign: &Campaign) -> anyhow::Result<()> {
     let spec = &campaign.spec;
     let variants = campaign.variants.len();
     outln!(
@@ -163,27 +182,57 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
     if !spec.description.is_empty() {
         outln!("{}", spec.description);
     }
-    // One calibration per distinct speed-relevant scene (laws, N, skin), with
-    // the variants that share it.
-    let mut calibrations: Vec<(String, Vec<String>, calibrate::Calibration)> = Vec::new();
-    let mut calibration_of = |params: &crate::engine::JobParams,
-                              variant: &str|
-     -> anyhow::Result<Option<calibrate::Calibration>> {
-        if args.no_calibrate {
+    Ok(())
+}
+
+/// One calibration per distinct speed-relevant scene (laws, N, skin), with
+/// the variants that share it.
+struct Calibrations {
+    /// Off with --no-calibrate: no calibration, no wall-time estimate.
+    enabled: bool,
+    /// (the scene as JSON, its variants, its calibration), in first-use order.
+    scenes: Vec<(String, Vec<String>, calibrate::Calibration)>,
+}
+
+impl Calibrations {
+    /// The calibration of the scene of `params` (run on first use), noting
+    /// that `variant` shares it; None when calibration is off.
+    fn of(
+        &mut self,
+        params: &crate::engine::JobParams,
+        variant: &str,
+    ) -> anyhow::Result<Option<calibrate::Calibration>> {
+        if !self.enabled {
             return Ok(None);
         }
         let key =
             serde_json::to_string(&(&params.model.laws, params.particles, params.protocol.skin_d))?;
-        if let Some((_, variants, c)) = calibrations.iter_mut().find(|(k, _, _)| *k == key) {
+        if let Some((_, variants, c)) = self.scenes.iter_mut().find(|(k, _, _)| *k == key) {
             if !variants.iter().any(|v| v == variant) {
                 variants.push(variant.to_string());
             }
             return Ok(Some(*c));
         }
         let c = calibrate::calibrate(params).map_err(|e| anyhow::anyhow!("calibration: {e}"))?;
-        calibrations.push((key, vec![variant.to_string()], c));
+        self.scenes.push((key, vec![variant.to_string()], c));
         Ok(Some(c))
-    };
+    }
+}
+
+/// What the rate table gathers for the totals and the makespan.
+#[derive(Default)]
+struct PlanTable {
+    /// The calibrated estimate of each job, in campaign order (empty without one).
+    job_seconds: Vec<f64>,
+    /// The adaptive rates and their rules (once, not per variant).
+    adaptive_rates: Vec<(String, AdaptiveSeeds)>,
+}
+
+/// The table of the plan: a row per variant and rate.
+fn print_rate_table(
+    campaign: &Campaign,
+    calibrations: &mut Calibrations,
+) -> anyhow::Result<PlanTable> {
     let label_width = campaign
         .variants
         .iter()
@@ -192,7 +241,7 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
         .unwrap_or(0)
         .max(7);
     let head = |w: usize| {
-        if variants > 1 {
+        if campaign.variants.len() > 1 {
             format!("{:<w$} ", "variant")
         } else {
             String::new()
@@ -209,51 +258,81 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
         "particle-steps",
         "wall/job"
     );
-    let mut job_seconds = Vec::new();
-    let mut adaptive_rates = Vec::new();
+    let mut table = PlanTable::default();
     for variant in &campaign.variants {
-        for rate in &spec.rates {
-            let jobs: Vec<_> = campaign
-                .jobs
-                .iter()
-                .filter(|j| j.rate == rate.name && j.variant == variant.label)
-                .collect();
-            let first = jobs[0];
-            let plan = PhasePlan::of(&first.params)?;
-            let dt_s = first.params.protocol.dt_factor
-                * crate::engine::units::Units::of(&first.params.model.material).time_s;
-            let cost: f64 = jobs.iter().map(|j| j.cost).sum();
-            let wall = calibration_of(&first.params, &variant.label)?
-                .map(|c| c.job_seconds(&first.params, &plan));
-            if let Some(w) = wall {
-                job_seconds.extend(std::iter::repeat_n(w, jobs.len()));
-            }
-            let seeds = match &rate.seeds {
-                SeedSelection::Adaptive(a) => {
-                    if variant.index == 0 {
-                        adaptive_rates.push((rate.name.clone(), a.clone()));
-                    }
-                    format!("{}..{}", a.min, a.max)
-                }
-                _ => jobs.len().to_string(),
-            };
-            outln!(
-                "{}{:<8} {:>10.3e} {:>11.3e} {:>7} {:>13} {:>15.4e} {:>11}",
-                if variants > 1 {
-                    format!("{:<label_width$} ", variant.label)
-                } else {
-                    String::new()
-                },
-                rate.name,
-                first.params.strain_per_step,
-                2.0 * first.params.strain_per_step / dt_s,
-                seeds,
-                first.total_steps,
-                cost,
-                wall.map_or("-".into(), human_duration)
-            );
+        for rate in &campaign.spec.rates {
+            print_plan_row(
+                campaign,
+                variant,
+                rate,
+                label_width,
+                calibrations,
+                &mut table,
+            )?;
         }
     }
+    Ok(table)
+}
+
+/// The row of one variant and rate: its first job's strain rate and steps,
+/// the seeds, the particle-steps of its jobs and the calibrated wall time.
+fn print_plan_row(
+    campaign: &Campaign,
+    variant: &Variant,
+    rate: &RateSpec,
+    label_width: usize,
+    calibrations: &mut Calibrations,
+    table: &mut PlanTable,
+) -> anyhow::Result<()> {
+    let variants = campaign.variants.len();
+    let jobs: Vec<_> = campaign
+        .jobs
+        .iter()
+        .filter(|j| j.rate == rate.name && j.variant == variant.label)
+        .collect();
+    let first = jobs[0];
+    let plan = PhasePlan::of(&first.params)?;
+    let dt_s = first.params.protocol.dt_factor
+        * crate::engine::units::Units::of(&first.params.model.material).time_s;
+    let cost: f64 = jobs.iter().map(|j| j.cost).sum();
+    let wall = calibrations
+        .of(&first.params, &variant.label)?
+        .map(|c| c.job_seconds(&first.params, &plan));
+    if let Some(w) = wall {
+        table.job_seconds.extend(std::iter::repeat_n(w, jobs.len()));
+    }
+    let seeds = match &rate.seeds {
+        SeedSelection::Adaptive(a) => {
+            if variant.index == 0 {
+                table.adaptive_rates.push((rate.name.clone(), a.clone()));
+            }
+            format!("{}..{}", a.min, a.max)
+        }
+        _ => jobs.len().to_string(),
+    };
+    outln!(
+        "{}{:<8} {:>10.3e} {:>11.3e} {:>7} {:>13} {:>15.4e} {:>11}",
+        if variants > 1 {
+            format!("{:<label_width$} ", variant.label)
+        } else {
+            String::new()
+        },
+        rate.name,
+        first.params.strain_per_step,
+        2.0 * first.params.strain_per_step / dt_s,
+        seeds,
+        first.total_steps,
+        cost,
+        wall.map_or("-".into(), human_duration)
+    );
+    Ok(())
+}
+
+/// The campaign's totals and each adaptive rate's rule.
+fn print_plan_total(
+    campaign: &Campaign,
+    adaptive_rates: &[(String, AdaptiveSeeds)],
+) -> anyhow::Result<()> {
     outln!(
         "total: {} jobs, {:.4e} particle-steps{}",
         campaign.jobs.len(),
@@ -264,7 +343,7 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
             " (adaptive rates at their minimum)".into()
         }
     );
-    for (rate, a) in &adaptive_rates {
+    for (rate, a) in adaptive_rates {
         outln!(
             "{rate}: adaptive seeds: {} to {} in batches of {}, until the standard error of {} is at most {}",
             a.min,
@@ -274,23 +353,14 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
             a.until_sem_mpa
         );
     }
-    if let Some(db) = &args.db {
-        remaining(&campaign, db, &job_seconds, workers)?;
-    }
-    if args.slurm && (args.tasks == 0 || args.cpus_per_task == 0) {
-        bail!("--tasks and --cpus-per-task: must be at least 1");
-    }
-    // The makespan from the planned costs: calibrated seconds where there is a
-    // calibration, else particle-steps.
-    let (durations, unit): (Vec<f64>, &dyn Fn(f64) -> String) = if calibrations.is_empty() {
-        (campaign.jobs.iter().map(|j| j.cost).collect(), &|c: f64| {
-            format!("{c:.4e} particle-steps")
-        })
-    } else {
-        (job_seconds.clone(), &|s: f64| human_duration(s))
-    };
-    for (_, variants, c) in &calibrations {
-        let label = if calibrations.len() > 1 {
+    Ok(())
+}
+
+fn print_calibrations(campaign: &Campaign, calibrations: &Calibrations) -> anyhow::Result<()> {
+    let spec = &campaign.spec;
+    let scenes = &calibrations.scenes;
+    for (_, variants, c) in scenes {
+        let label = if scenes.len() > 1 {
             format!(" ({})", variants.join(", "))
         } else {
             String::new()
@@ -303,32 +373,53 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
             spec.protocol.target_density
         );
     }
-    if let Some((k, longest)) = durations
+    Ok(())
+}
+
+/// The makespan on the pool (and as a Slurm array with --slurm) and the
+/// critical path, from the planned costs: calibrated seconds where there is
+/// a calibration, else particle-steps.
+fn print_makespans(
+    args: &PlanArgs,
+    campaign: &Campaign,
+    calibrations: &Calibrations,
+    job_seconds: &[f64],
+    workers: usize,
+) -> anyhow::Result<()> {
+    let (durations, unit): (Vec<f64>, &dyn Fn(f64) -> String) = if calibrations.scenes.is_empty() {
+        (campaign.jobs.iter().map(|j| j.cost).collect(), &|c: f64| {
+            format!("{c:.4e} particle-steps")
+        })
+    } else {
+        (job_seconds.to_vec(), &|s: f64| human_duration(s))
+    };
+    let Some((k, longest)) = durations
         .iter()
         .copied()
         .enumerate()
         .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-    {
+    else {
+        return Ok(());
+    };
+    outln!(
+        "estimated wall time on {workers} worker(s) (the makespan, longest job first): {} ({} of computing)",
+        unit(makespan(&durations, workers)),
+        unit(durations.iter().sum())
+    );
+    if args.slurm {
+        let m = crate::slurm::array_makespan(&durations, args.tasks, args.cpus_per_task);
         outln!(
-            "estimated wall time on {workers} worker(s) (the makespan, longest job first): {} ({} of computing)",
-            unit(makespan(&durations, workers)),
-            unit(durations.iter().sum())
-        );
-        if args.slurm {
-            let m = crate::slurm::array_makespan(&durations, args.tasks, args.cpus_per_task);
-            outln!(
-                "makespan as a Slurm array of {} task(s) x {} CPU(s), all running at once: {}",
-                args.tasks,
-                args.cpus_per_task,
-                unit(m)
-            );
-        }
-        outln!(
-            "critical path: the longest single job, {}, needs {}: no pool or array finishes the campaign sooner",
-            runner::job_label(&campaign.jobs[k]),
-            unit(longest)
+            "makespan as a Slurm array of {} task(s) x {} CPU(s), all running at once: {}",
+            args.tasks,
+            args.cpus_per_task,
+            unit(m)
         );
     }
+    outln!(
+        "critical path: the longest single job, {}, needs {}: no pool or array finishes the campaign sooner",
+        runner::job_label(&campaign.jobs[k]),
+        unit(longest)
+    );
     Ok(())
 }
 
@@ -370,9 +461,28 @@ pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
     let report = runner::run_campaign(&db, &campaign, &options, stop.clone(), &mut |ev| {
         reporter.handle(ev)
     })?;
-    // The closing lines go to stderr and to the campaign's log.
+    Ok(close_run(
+        args,
+        &campaign,
+        &db,
+        &report,
+        log.as_ref(),
+        &stop,
+    ))
+}
+
+/// The closing lines of a run (to stderr and to the campaign's log): what it
+/// did, where the time went, how to resume or retry; and its exit code.
+fn close_run(
+    args: &RunArgs,
+    campaign: &Campaign,
+    db: &std::path::Path,
+    report: &runner::RunReport,
+    log: Option<&runner::log::CampaignLog>,
+    stop: &std::sync::atomic::AtomicBool,
+) -> std::process::ExitCode {
     let say = |text: String| {
-        if let Some(log) = &log {
+        if let Some(log) = log {
             log.line(&text);
         }
         errln!("{text}");
@@ -412,7 +522,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
     }
     if stop.load(Ordering::SeqCst) {
         say(format!("stopped: run `{command}` again to resume"));
-        return Ok(std::process::ExitCode::from(super::EXIT_INTERRUPTED));
+        return std::process::ExitCode::from(super::EXIT_INTERRUPTED);
     }
     if !report.failed.is_empty() || report.skipped_failed > 0 {
         for (job, error) in &report.failed {
@@ -423,9 +533,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
             report.failed.len() + report.skipped_failed,
             db.display()
         ));
-        return Ok(std::process::ExitCode::from(super::EXIT_JOBS_FAILED));
+        return std::process::ExitCode::from(super::EXIT_JOBS_FAILED);
     }
-    Ok(std::process::ExitCode::SUCCESS)
+    std::process::ExitCode::SUCCESS
 }
 
 /// Time left: the unfinished jobs' remaining work at the speed measured for
@@ -482,148 +592,210 @@ pub fn status(args: &StatusArgs) -> anyhow::Result<()> {
     }
     let cores = runner::default_workers() as f64;
     for c in campaigns {
-        let progress = store.progress(c.id)?;
-        let jobs: u64 = progress.iter().map(|p| p.jobs).sum();
-        let variants = store.variants(c.id)?;
+        print_campaign_status(&store, &db, &c, cores)?;
+    }
+    Ok(())
+}
+
+/// One campaign's part of `sweep status`: its progress per variant and rate,
+/// whether it runs, its ETA, its adaptive rules, its Slurm submissions and
+/// its failures.
+fn print_campaign_status(
+    store: &Store,
+    db: &std::path::Path,
+    c: &CampaignRow,
+    cores: f64,
+) -> anyhow::Result<()> {
+    let progress = store.progress(c.id)?;
+    let jobs: u64 = progress.iter().map(|p| p.jobs).sum();
+    let variants = store.variants(c.id)?;
+    outln!(
+        "campaign {} ({}), {jobs} jobs{}, {}{}",
+        c.name,
+        c.spec_path,
+        if variants.len() > 1 {
+            format!(" in {} variants", variants.len())
+        } else {
+            String::new()
+        },
+        db.display(),
+        if c.older_revisions > 0 {
+            format!(
+                " (current spec; {} earlier revision(s) of it are not counted)",
+                c.older_revisions
+            )
+        } else {
+            String::new()
+        }
+    );
+    let work = print_progress_table(&progress)?;
+    let rows = store.jobs(c.id)?;
+    print_run_state(db, c, &rows, &work, cores)?;
+    print_adaptive_rules(store, c, &rows)?;
+    super::slurm::status(store, c.id, db)?;
+    print_failures(rows)?;
+    Ok(())
+}
+
+/// A campaign's work in particle-steps, and its computing time (s).
+struct Work {
+    cost: f64,
+    cost_done: f64,
+    wall_seconds: f64,
+}
+
+/// The table of jobs per variant and rate by status; the work it sums to.
+fn print_progress_table(progress: &[RateProgress]) -> anyhow::Result<Work> {
+    let with_variants = progress.iter().any(|p| !p.variant.is_empty());
+    let width = progress
+        .iter()
+        .map(|p| p.variant.chars().count())
+        .max()
+        .unwrap_or(0)
+        .max(7);
+    let variant_cell = |v: &str| {
+        if with_variants {
+            format!("{v:<width$} ")
+        } else {
+            String::new()
+        }
+    };
+    outln!(
+        "{}{:<8} {:>6} {:>6} {:>8} {:>8} {:>7} {:>10}",
+        variant_cell("variant"),
+        "rate",
+        "jobs",
+        "done",
+        "running",
+        "pending",
+        "failed",
+        "work done"
+    );
+    let (mut cost, mut cost_done) = (0.0, 0.0);
+    for p in progress {
         outln!(
-            "campaign {} ({}), {jobs} jobs{}, {}{}",
-            c.name,
-            c.spec_path,
-            if variants.len() > 1 {
-                format!(" in {} variants", variants.len())
-            } else {
-                String::new()
-            },
-            db.display(),
-            if c.older_revisions > 0 {
-                format!(
-                    " (current spec; {} earlier revision(s) of it are not counted)",
-                    c.older_revisions
-                )
-            } else {
-                String::new()
-            }
+            "{}{:<8} {:>6} {:>6} {:>8} {:>8} {:>7} {:>9.1}%",
+            variant_cell(&p.variant),
+            p.rate,
+            p.jobs,
+            p.done,
+            p.running,
+            p.pending,
+            p.failed,
+            100.0 * p.cost_done / p.cost.max(1.0)
         );
-        let with_variants = progress.iter().any(|p| !p.variant.is_empty());
-        let width = progress
+        cost += p.cost;
+        cost_done += p.cost_done;
+    }
+    Ok(Work {
+        cost,
+        cost_done,
+        wall_seconds: progress.iter().map(|p| p.wall_seconds).sum(),
+    })
+}
+
+/// The work done, whether a `sweep run` is writing (or the campaign was
+/// interrupted), and the ETA.
+fn print_run_state(
+    db: &std::path::Path,
+    c: &CampaignRow,
+    rows: &[crate::store::JobRow],
+    work: &Work,
+    cores: f64,
+) -> anyhow::Result<()> {
+    let (cost, cost_done) = (work.cost, work.cost_done);
+    let running: Vec<&crate::store::JobRow> = rows
+        .iter()
+        .filter(|r| r.status == JobStatus::Running)
+        .collect();
+    let holder = crate::runner::lock::CampaignLock::holder(db);
+    let eta = eta(rows, cores as usize);
+    outln!(
+        "work done {:.1}% ({:.3e} of {:.3e} particle-steps), {} of computing so far",
+        100.0 * cost_done / cost.max(1.0),
+        cost_done,
+        cost,
+        human_duration(work.wall_seconds)
+    );
+    match (&holder, running.is_empty()) {
+        (None, false) => {
+            outln!(
+                "interrupted: {} job(s) were running when the campaign stopped, and no `sweep run` holds {} now; \
+                 run `sweep run {} --db {}` to resume them from their last checkpoints",
+                running.len(),
+                db.display(),
+                c.spec_path,
+                db.display()
+            );
+        }
+        (Some(pid), _) => {
+            outln!("running: `sweep run` (pid {pid}) is writing to this database")
+        }
+        (None, true) => {}
+    }
+    match eta {
+        Some((seconds, longest, label)) if cost_done < cost => outln!(
+            "ETA {} on {cores} worker(s), longest job first{}; the longest remaining job ({label}) needs {}",
+            human_duration(seconds),
+            if holder.is_none() { ", once resumed" } else { "" },
+            human_duration(longest)
+        ),
+        None if cost_done < cost => outln!("ETA unknown (nothing measured yet)"),
+        _ => {}
+    }
+    Ok(())
+}
+
+/// Each adaptive rule's state, evaluated on the stored results (nothing
+/// when the stored spec no longer expands).
+fn print_adaptive_rules(
+    store: &Store,
+    c: &CampaignRow,
+    rows: &[crate::store::JobRow],
+) -> anyhow::Result<()> {
+    let Ok(spec) = serde_json::from_str::<crate::sweep::SweepSpec>(&c.resolved_json) else {
+        return Ok(());
+    };
+    let Ok(campaign) = Campaign::from_spec(
+        std::path::Path::new(&c.spec_path),
+        c.resolved_json.clone(),
+        spec,
+    ) else {
+        return Ok(());
+    };
+    for g in adaptive::groups(&campaign) {
+        let members: Vec<(String, u64)> = rows
             .iter()
-            .map(|p| p.variant.chars().count())
-            .max()
-            .unwrap_or(0)
-            .max(7);
-        let variant_cell = |v: &str| {
-            if with_variants {
-                format!("{v:<width$} ")
-            } else {
-                String::new()
-            }
+            .filter(|r| g.holds_job(&campaign, &r.variant, &r.rate))
+            .map(|r| (r.id.clone(), r.seed))
+            .collect();
+        let e = g.evaluate_members(store, &campaign, &members)?;
+        outln!("{}", g.describe(&campaign, &e));
+    }
+    Ok(())
+}
+
+fn print_failures(rows: Vec<crate::store::JobRow>) -> anyhow::Result<()> {
+    let failures: Vec<_> = rows
+        .into_iter()
+        .filter(|j| j.status == JobStatus::Failed)
+        .collect();
+    if failures.is_empty() {
+        return Ok(());
+    }
+    outln!("failures:");
+    for j in failures {
+        let label = if j.variant.is_empty() {
+            format!("{} seed {}", j.rate, j.seed)
+        } else {
+            format!("[{}] {} seed {}", j.variant, j.rate, j.seed)
         };
         outln!(
-            "{}{:<8} {:>6} {:>6} {:>8} {:>8} {:>7} {:>10}",
-            variant_cell("variant"),
-            "rate",
-            "jobs",
-            "done",
-            "running",
-            "pending",
-            "failed",
-            "work done"
+            "  {label} (job {}, {} attempt(s)): {}",
+            &j.id[..12],
+            j.attempts,
+            j.error.unwrap_or_default()
         );
-        let (mut cost, mut cost_done) = (0.0, 0.0);
-        for p in &progress {
-            outln!(
-                "{}{:<8} {:>6} {:>6} {:>8} {:>8} {:>7} {:>9.1}%",
-                variant_cell(&p.variant),
-                p.rate,
-                p.jobs,
-                p.done,
-                p.running,
-                p.pending,
-                p.failed,
-                100.0 * p.cost_done / p.cost.max(1.0)
-            );
-            cost += p.cost;
-            cost_done += p.cost_done;
-        }
-        let wall: f64 = progress.iter().map(|p| p.wall_seconds).sum();
-        let rows = store.jobs(c.id)?;
-        let running: Vec<&crate::store::JobRow> = rows
-            .iter()
-            .filter(|r| r.status == JobStatus::Running)
-            .collect();
-        let holder = crate::runner::lock::CampaignLock::holder(&db);
-        let eta = eta(&rows, cores as usize);
-        outln!(
-            "work done {:.1}% ({:.3e} of {:.3e} particle-steps), {} of computing so far",
-            100.0 * cost_done / cost.max(1.0),
-            cost_done,
-            cost,
-            human_duration(wall)
-        );
-        match (&holder, running.is_empty()) {
-            (None, false) => {
-                outln!(
-                    "interrupted: {} job(s) were running when the campaign stopped, and no `sweep run` holds {} now; \
-                     run `sweep run {} --db {}` to resume them from their last checkpoints",
-                    running.len(),
-                    db.display(),
-                    c.spec_path,
-                    db.display()
-                );
-            }
-            (Some(pid), _) => {
-                outln!("running: `sweep run` (pid {pid}) is writing to this database")
-            }
-            (None, true) => {}
-        }
-        match eta {
-            Some((seconds, longest, label)) if cost_done < cost => outln!(
-                "ETA {} on {cores} worker(s), longest job first{}; the longest remaining job ({label}) needs {}",
-                human_duration(seconds),
-                if holder.is_none() { ", once resumed" } else { "" },
-                human_duration(longest)
-            ),
-            None if cost_done < cost => outln!("ETA unknown (nothing measured yet)"),
-            _ => {}
-        }
-        if let Ok(spec) = serde_json::from_str::<crate::sweep::SweepSpec>(&c.resolved_json) {
-            if let Ok(campaign) = Campaign::from_spec(
-                std::path::Path::new(&c.spec_path),
-                c.resolved_json.clone(),
-                spec,
-            ) {
-                for g in adaptive::groups(&campaign) {
-                    let members: Vec<(String, u64)> = rows
-                        .iter()
-                        .filter(|r| g.holds_job(&campaign, &r.variant, &r.rate))
-                        .map(|r| (r.id.clone(), r.seed))
-                        .collect();
-                    let e = g.evaluate_members(&store, &campaign, &members)?;
-                    outln!("{}", g.describe(&campaign, &e));
-                }
-            }
-        }
-        super::slurm::status(&store, c.id, &db)?;
-        let failures: Vec<_> = rows
-            .into_iter()
-            .filter(|j| j.status == JobStatus::Failed)
-            .collect();
-        if !failures.is_empty() {
-            outln!("failures:");
-            for j in failures {
-                let label = if j.variant.is_empty() {
-                    format!("{} seed {}", j.rate, j.seed)
-                } else {
-                    format!("[{}] {} seed {}", j.variant, j.rate, j.seed)
-                };
-                outln!(
-                    "  {label} (job {}, {} attempt(s)): {}",
-                    &j.id[..12],
-                    j.attempts,
-                    j.error.unwrap_or_default()
-                );
-            }
-        }
     }
     Ok(())
 }
