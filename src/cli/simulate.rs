@@ -321,23 +321,12 @@ fn write_checkpoint(
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let job = args.job()?;
     let params_json = serde_json::to_string(&job)?;
-    let resumed = match &args.checkpoint {
-        Some(path) => read_checkpoint(path, &job)?,
-        None => None,
-    };
-    let (mut sim, mut samples, mut end_pressure, wall_before) = match resumed {
-        Some((sim, c)) => {
-            errln!(
-                "resuming from {} at step {} of {}",
-                args.checkpoint.as_ref().expect("given").display(),
-                sim.state().step,
-                sim.plan().total_steps()
-            );
-            (sim, c.samples, c.end_pressure, c.wall_seconds)
-        }
-        None => (Simulation::new(&job)?, Vec::new(), Vec::new(), 0.0),
-    };
-    let total = sim.plan().total_steps();
+    let JobSoFar {
+        mut sim,
+        mut samples,
+        mut end_pressure,
+        wall_before,
+    } = start_or_resume(args, &job)?;
     let request = args.snapshot_request(&job)?;
     let mut snapshots = SnapshotFiles::open(args)?;
     // The point at the step resumed from may not have been written before
@@ -346,23 +335,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         sim.snapshot_points(&request),
         sim.state().step.checked_sub(1),
     );
-    let terminal = std::io::stderr().is_terminal();
-    let bar = if terminal {
-        let bar = ProgressBar::new(total);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:40}] {percent:>3}% eta {eta} {msg}",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        bar
-    } else {
-        ProgressBar::hidden()
-    };
+    let mut progress = RunProgress::new(sim.plan().total_steps());
     let started = Instant::now();
     let mut last_checkpoint = Instant::now();
-    let mut last_line = Instant::now();
     // Chunks of about 2e6 particle-steps keep the bar lively without cost.
     let chunk = sim.chunk_steps(100);
     // Instantaneous pressure (MPa) on the last step of each phase: end_pressure.
@@ -394,36 +369,12 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
                         last_checkpoint = Instant::now();
                     }
                 }
-                if !terminal && last_line.elapsed() >= std::time::Duration::from_secs(30) {
-                    // Off a terminal, a progress line every 30 s.
-                    last_line = Instant::now();
-                    let done = sim.state().step as f64 / total.max(1) as f64;
-                    let elapsed = started.elapsed().as_secs_f64();
-                    let o = sim.last_observables();
-                    errln!(
-                        "progress: step {} of {} ({:.1}%), {}, ρ = {:.4}, p = {:.1} MPa, elapsed {}",
-                        sim.state().step,
-                        total,
-                        100.0 * done,
-                        sim.phase(),
-                        o.density,
-                        sim.units().stress_to_mpa(o.pressure()),
-                        crate::runner::report::human_duration(elapsed)
-                    );
-                }
-                let o = sim.last_observables();
-                bar.set_position(sim.state().step);
-                bar.set_message(format!(
-                    "{} ρ={:.4} p={:.1} MPa",
-                    sim.phase(),
-                    o.density,
-                    sim.units().stress_to_mpa(o.pressure())
-                ));
+                progress.show(&sim, started);
             }
             Err(e) => break Err(e),
         }
     };
-    bar.finish_and_clear();
+    progress.bar.finish_and_clear();
     if let (Some(files), true) = (&mut snapshots, outcome.is_ok()) {
         files.write_due(&sim, &mut points)?;
         files.finish(&sim, points.taken())?;
@@ -443,6 +394,106 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     })?;
 
     print_summary(args, &job, &sim, &samples, &end_pressure, wall)
+}
+
+/// A job as far as it has run: new, or restored from `--checkpoint`.
+struct JobSoFar {
+    sim: Simulation,
+    samples: Vec<Sample>,
+    /// Instantaneous pressure (MPa) on the last step of each phase ended.
+    end_pressure: Vec<(Phase, f64)>,
+    /// Wall time of the runs before this one.
+    wall_before: f64,
+}
+
+/// The job from its checkpoint when `--checkpoint` names one that exists
+/// (saying so), else from its start.
+fn start_or_resume(args: &SimulateArgs, job: &JobParams) -> anyhow::Result<JobSoFar> {
+    let resumed = match &args.checkpoint {
+        Some(path) => read_checkpoint(path, job)?,
+        None => None,
+    };
+    let (sim, samples, end_pressure, wall_before) = match resumed {
+        Some((sim, c)) => {
+            errln!(
+                "resuming from {} at step {} of {}",
+                args.checkpoint.as_ref().expect("given").display(),
+                sim.state().step,
+                sim.plan().total_steps()
+            );
+            (sim, c.samples, c.end_pressure, c.wall_seconds)
+        }
+        None => (Simulation::new(job)?, Vec::new(), Vec::new(), 0.0),
+    };
+    Ok(JobSoFar {
+        sim,
+        samples,
+        end_pressure,
+        wall_before,
+    })
+}
+
+/// A job's progress: a bar on a terminal, else a line every 30 s on stderr.
+struct RunProgress {
+    bar: ProgressBar,
+    terminal: bool,
+    total: u64,
+    last_line: Instant,
+}
+
+impl RunProgress {
+    fn new(total: u64) -> Self {
+        let terminal = std::io::stderr().is_terminal();
+        let bar = if terminal {
+            let bar = ProgressBar::new(total);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{elapsed_precise} [{bar:40}] {percent:>3}% eta {eta} {msg}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            bar
+        } else {
+            ProgressBar::hidden()
+        };
+        RunProgress {
+            bar,
+            terminal,
+            total,
+            last_line: Instant::now(),
+        }
+    }
+
+    /// Show where the job is (`started`: when this run began).
+    fn show(&mut self, sim: &Simulation, started: Instant) {
+        let total = self.total;
+        if !self.terminal && self.last_line.elapsed() >= std::time::Duration::from_secs(30) {
+            // Off a terminal, a progress line every 30 s.
+            self.last_line = Instant::now();
+            let done = sim.state().step as f64 / total.max(1) as f64;
+            let elapsed = started.elapsed().as_secs_f64();
+            let o = sim.last_observables();
+            errln!(
+                "progress: step {} of {} ({:.1}%), {}, ρ = {:.4}, p = {:.1} MPa, elapsed {}",
+                sim.state().step,
+                total,
+                100.0 * done,
+                sim.phase(),
+                o.density,
+                sim.units().stress_to_mpa(o.pressure()),
+                crate::runner::report::human_duration(elapsed)
+            );
+        }
+        let o = sim.last_observables();
+        self.bar.set_position(sim.state().step);
+        self.bar.set_message(format!(
+            "{} ρ={:.4} p={:.1} MPa",
+            sim.phase(),
+            o.density,
+            sim.units().stress_to_mpa(o.pressure())
+        ));
+    }
 }
 
 /// The summary of a finished job, on stdout.
