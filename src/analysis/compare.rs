@@ -303,118 +303,205 @@ fn tau_of(v: &VariantData, rate: &str, o: Observable) -> Option<(f64, f64)> {
     (x.is_finite() && e.is_finite() && e > 0.0).then_some((x, e))
 }
 
-/// Compare every variant with the reference (index `reference` of
-/// `variants`), rate by rate, on `observables`, with the tolerance of each.
-pub fn compare(
-    campaign: &str,
+/// The two sides of one comparison before the test: each side's statistics,
+/// the per-seed differences of a paired design (three or more), and the
+/// correlation of the per-seed values.
+struct Sides {
+    reference: Stat,
+    value: Stat,
+    paired_differences: Option<Vec<f64>>,
+    paired_r: Option<f64>,
+}
+
+/// Both sides of a per-job observable from the seeds' values (`paired`:
+/// the variants start from the same initial structures).
+fn per_job_sides(
+    reference: &CampaignData,
+    reference_rate: usize,
+    variant: &CampaignData,
+    variant_rate: usize,
+    o: Observable,
+    paired: bool,
+) -> Sides {
+    let a = values(reference, reference_rate, o);
+    let b = values(variant, variant_rate, o);
+    let d = paired_differences(&a, &b);
+    let paired_differences = (paired && d.len() >= 3).then_some(d);
+    Sides {
+        reference: stat_of(&a),
+        value: stat_of(&b),
+        paired_differences,
+        paired_r: paired.then(|| paired_r(&b, &a)).flatten(),
+    }
+}
+
+/// Both sides of a relaxation time from the ensemble fits and their
+/// bootstrap errors; None when either side has no such τ.
+fn relaxation_time_sides(
+    reference: &VariantData,
+    reference_jobs: usize,
+    variant: &VariantData,
+    variant_jobs: usize,
+    rate: &str,
+    o: Observable,
+) -> Option<Sides> {
+    let (mr, er) = tau_of(reference, rate, o)?;
+    let (mv, ev) = tau_of(variant, rate, o)?;
+    Some(Sides {
+        reference: Stat {
+            n: reference_jobs,
+            mean: mr,
+            sd: f64::NAN,
+            sem: er,
+        },
+        value: Stat {
+            n: variant_jobs,
+            mean: mv,
+            sd: f64::NAN,
+            sem: ev,
+        },
+        paired_differences: None,
+        paired_r: None,
+    })
+}
+
+/// The difference d of one comparison, its standard error, degrees of
+/// freedom, the spread of the per-seed differences and the test's name.
+struct Difference {
+    d: f64,
+    se: f64,
+    dof: f64,
+    paired_sd: f64,
+    test: &'static str,
+}
+
+fn difference(sides: &Sides, per_job: bool) -> Difference {
+    let (rs, vs) = (&sides.reference, &sides.value);
+    match &sides.paired_differences {
+        Some(diffs) => {
+            let (m, sd, sem, n) = stats::summary(diffs);
+            Difference {
+                d: m,
+                se: sem,
+                dof: n as f64 - 1.0,
+                paired_sd: sd,
+                test: "paired",
+            }
+        }
+        None if per_job => Difference {
+            d: vs.mean - rs.mean,
+            se: (vs.sem.powi(2) + rs.sem.powi(2)).sqrt(),
+            dof: welch_dof(vs, rs),
+            paired_sd: f64::NAN,
+            test: "welch",
+        },
+        None => Difference {
+            d: vs.mean - rs.mean,
+            se: (vs.sem.powi(2) + rs.sem.powi(2)).sqrt(),
+            dof: f64::INFINITY,
+            paired_sd: f64::NAN,
+            test: "bootstrap",
+        },
+    }
+}
+
+/// The 90 % interval of d and the two-sided p-value (NaN where the standard
+/// error or the degrees of freedom are unknown).
+fn interval_and_p(diff: &Difference, per_job: bool) -> ([f64; 2], f64) {
+    let Difference { d, se, dof, .. } = *diff;
+    let known = se.is_finite() && dof.is_finite() || !per_job && se.is_finite();
+    if known && se > 0.0 {
+        let t = t_quantile(CONFIDENCE / 2.0 + 0.5, dof);
+        ([d - t * se, d + t * se], two_sided_p(d / se, dof))
+    } else if known && se == 0.0 {
+        ([d, d], if d == 0.0 { 1.0 } else { 0.0 })
+    } else {
+        ([f64::NAN; 2], f64::NAN)
+    }
+}
+
+/// One variant against the reference at one rate (index `k` of the
+/// reference's rates, `kv` of the variant's) on observable `o`, before
+/// Holm's adjustment and the verdict; None when a side has no data.
+fn comparison(
+    r: &VariantData,
+    k: usize,
+    v: &VariantData,
+    kv: usize,
+    o: Observable,
+    rule: Tolerance,
+) -> Option<Comparison> {
+    let rate = &r.data.rates[k];
+    let sides = if o.per_job() {
+        let paired = same_initial_structures(&r.data, &v.data);
+        per_job_sides(&r.data, k, &v.data, kv, o, paired)
+    } else {
+        let variant_jobs = v.data.rates[kv].jobs.len();
+        relaxation_time_sides(r, rate.jobs.len(), v, variant_jobs, &rate.name, o)?
+    };
+    let (rs, vs) = (sides.reference, sides.value);
+    if rs.n == 0 || vs.n == 0 {
+        return None;
+    }
+    let diff = difference(&sides, o.per_job());
+    let (ci, p) = interval_and_p(&diff, o.per_job());
+    let Difference {
+        d,
+        se,
+        dof,
+        paired_sd,
+        test,
+    } = diff;
+    Some(Comparison {
+        variant: v.label.clone(),
+        rate: rate.name.clone(),
+        observable: o,
+        reference: rs,
+        value: vs,
+        difference: d,
+        difference_se: se,
+        dof,
+        z: d / se,
+        relative_difference: d / rs.mean.abs(),
+        ci90: ci,
+        tolerance: rule.absolute(rs.mean),
+        tolerance_rule: rule.describe(o.unit()),
+        p_value: p,
+        p_holm: f64::NAN,
+        verdict: Verdict::Undecided,
+        test: test.into(),
+        seeds_needed: None,
+        paired_r: sides.paired_r,
+        paired_sd,
+    })
+}
+
+/// Every comparison, rate by rate of the reference, variant by variant, in
+/// the order of `observables`.
+fn comparisons(
     variants: &[VariantData],
     reference: usize,
-    reference_source: &str,
     observables: &[Observable],
     tolerance: &dyn Fn(Observable) -> Tolerance,
-) -> CompareReport {
+) -> Vec<Comparison> {
     let r = &variants[reference];
-    let mut notes = Vec::new();
-    let mut comparisons = Vec::new();
+    let mut out = Vec::new();
     for (k, rate) in r.data.rates.iter().enumerate() {
         for v in variants.iter().filter(|v| v.label != r.label) {
             let Some(kv) = v.data.rates.iter().position(|x| x.name == rate.name) else {
                 continue;
             };
-            let paired = same_initial_structures(&r.data, &v.data);
             for &o in observables {
-                let rule = tolerance(o);
-                let mut pairs = None;
-                let (rs, vs, pr) = if o.per_job() {
-                    let a = values(&r.data, k, o);
-                    let b = values(&v.data, kv, o);
-                    let d = paired_differences(&a, &b);
-                    if paired && d.len() >= 3 {
-                        pairs = Some(d);
-                    }
-                    (
-                        stat_of(&a),
-                        stat_of(&b),
-                        paired.then(|| paired_r(&b, &a)).flatten(),
-                    )
-                } else {
-                    match (tau_of(r, &rate.name, o), tau_of(v, &rate.name, o)) {
-                        (Some((mr, er)), Some((mv, ev))) => (
-                            Stat {
-                                n: rate.jobs.len(),
-                                mean: mr,
-                                sd: f64::NAN,
-                                sem: er,
-                            },
-                            Stat {
-                                n: v.data.rates[kv].jobs.len(),
-                                mean: mv,
-                                sd: f64::NAN,
-                                sem: ev,
-                            },
-                            None,
-                        ),
-                        _ => continue,
-                    }
-                };
-                if rs.n == 0 || vs.n == 0 {
-                    continue;
-                }
-                let (d, se, dof, sd_pairs, test) = match &pairs {
-                    Some(diffs) => {
-                        let (m, sd, sem, n) = stats::summary(diffs);
-                        (m, sem, n as f64 - 1.0, sd, "paired")
-                    }
-                    None if o.per_job() => (
-                        vs.mean - rs.mean,
-                        (vs.sem.powi(2) + rs.sem.powi(2)).sqrt(),
-                        welch_dof(&vs, &rs),
-                        f64::NAN,
-                        "welch",
-                    ),
-                    None => (
-                        vs.mean - rs.mean,
-                        (vs.sem.powi(2) + rs.sem.powi(2)).sqrt(),
-                        f64::INFINITY,
-                        f64::NAN,
-                        "bootstrap",
-                    ),
-                };
-                let delta = rule.absolute(rs.mean);
-                let known = se.is_finite() && dof.is_finite() || !o.per_job() && se.is_finite();
-                let (ci, p) = if known && se > 0.0 {
-                    let t = t_quantile(CONFIDENCE / 2.0 + 0.5, dof);
-                    ([d - t * se, d + t * se], two_sided_p(d / se, dof))
-                } else if known && se == 0.0 {
-                    ([d, d], if d == 0.0 { 1.0 } else { 0.0 })
-                } else {
-                    ([f64::NAN; 2], f64::NAN)
-                };
-                comparisons.push(Comparison {
-                    variant: v.label.clone(),
-                    rate: rate.name.clone(),
-                    observable: o,
-                    reference: rs,
-                    value: vs,
-                    difference: d,
-                    difference_se: se,
-                    dof,
-                    z: d / se,
-                    relative_difference: d / rs.mean.abs(),
-                    ci90: ci,
-                    tolerance: delta,
-                    tolerance_rule: rule.describe(o.unit()),
-                    p_value: p,
-                    p_holm: f64::NAN,
-                    verdict: Verdict::Undecided,
-                    test: test.into(),
-                    seeds_needed: None,
-                    paired_r: pr,
-                    paired_sd: sd_pairs,
-                });
+                out.extend(comparison(r, k, v, kv, o, tolerance(o)));
             }
         }
     }
+    out
+}
+
+/// Holm's adjusted p-values, the verdicts, and for undecided comparisons
+/// the seeds that would decide them. Returns the size of Holm's family.
+fn decide(comparisons: &mut [Comparison]) -> usize {
     let p: Vec<f64> = comparisons.iter().map(|c| c.p_value).collect();
     let adjusted = holm(&p);
     let tests = p.iter().filter(|x| x.is_finite()).count();
@@ -446,6 +533,12 @@ pub fn compare(
             );
         }
     }
+    tests
+}
+
+/// The note naming the (variant, rate) pairs with fewer than two seeds on a
+/// side, if any.
+fn few_seeds_note(comparisons: &[Comparison]) -> Option<String> {
     let few: Vec<String> = comparisons
         .iter()
         .filter(|c| c.reference.n < 2 || c.value.n < 2)
@@ -453,16 +546,31 @@ pub fn compare(
         .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
         .collect();
-    if !few.is_empty() {
-        notes.push(format!(
+    (!few.is_empty()).then(|| {
+        format!(
             "fewer than two seeds, so no standard error and no verdict: {}",
             few.join(", ")
-        ));
-    }
+        )
+    })
+}
+
+/// Compare every variant with the reference (index `reference` of
+/// `variants`), rate by rate, on `observables`, with the tolerance of each.
+pub fn compare(
+    campaign: &str,
+    variants: &[VariantData],
+    reference: usize,
+    reference_source: &str,
+    observables: &[Observable],
+    tolerance: &dyn Fn(Observable) -> Tolerance,
+) -> CompareReport {
+    let mut comparisons = comparisons(variants, reference, observables, tolerance);
+    let tests = decide(&mut comparisons);
+    let mut notes: Vec<String> = few_seeds_note(&comparisons).into_iter().collect();
     let costs = costs(variants, reference, &mut notes);
     CompareReport {
         campaign: campaign.to_string(),
-        reference: r.label.clone(),
+        reference: variants[reference].label.clone(),
         reference_source: reference_source.to_string(),
         comparisons,
         costs,
