@@ -164,6 +164,93 @@ fn k_for_alpha(u: &[f64], c: &[f64], w: &[f64], alpha: f64) -> (f64, f64, f64) {
     (k, chi2, den)
 }
 
+/// 1σ of α and K, and the profile interval of α.
+struct PowerLawErrors {
+    alpha_err: f64,
+    k_err: f64,
+    interval: [f64; 2],
+}
+
+/// Where χ²(α) (K re-fitted) rises to `level` on each side of its minimum
+/// at `a`, by bisection within the search range of α.
+fn profile_interval(chi2_of: &dyn Fn(f64) -> f64, a: f64, level: f64) -> [f64; 2] {
+    let edge = |mut inside: f64, mut outside: f64| {
+        if chi2_of(outside) <= level {
+            return outside;
+        }
+        for _ in 0..200 {
+            let mid = 0.5 * (inside + outside);
+            if chi2_of(mid) <= level {
+                inside = mid;
+            } else {
+                outside = mid;
+            }
+        }
+        0.5 * (inside + outside)
+    };
+    let lo = edge(a, ALPHA_RANGE.0);
+    let hi = edge(a, ALPHA_RANGE.1);
+    [lo, hi]
+}
+
+/// The errors of a fit with α free at (α, K) = (`a`, `k`): the Gauss–Newton
+/// covariance of (K, α) and the profile interval (Δχ² = `scale`), both
+/// scaled by `scale`.
+fn free_alpha_errors(
+    u: &[f64],
+    w: &[f64],
+    a: f64,
+    k: f64,
+    chi2_of: &dyn Fn(f64) -> f64,
+    chi2_min: f64,
+    scale: f64,
+) -> Result<PowerLawErrors, String> {
+    let mut jtj = [[0.0; 2]; 2];
+    for i in 0..u.len() {
+        let ua = u[i].powf(a);
+        let row = [ua - 1.0, k * ua * u[i].ln()];
+        for r in 0..2 {
+            for q in 0..2 {
+                jtj[r][q] += w[i] * row[r] * row[q];
+            }
+        }
+    }
+    let cov = invert(jtj.iter().map(|r| r.to_vec()).collect()).ok_or("singular")?;
+    let interval = profile_interval(chi2_of, a, chi2_min + scale);
+    Ok(PowerLawErrors {
+        alpha_err: (cov[1][1] * scale).sqrt(),
+        k_err: (cov[0][0] * scale).sqrt(),
+        interval,
+    })
+}
+
+/// The logarithmic law c_v = K' ln u, one linear parameter: K', its 1σ and
+/// the fit's goodness.
+struct LogLaw {
+    k: f64,
+    k_err: f64,
+    goodness: Goodness,
+}
+
+fn log_law(u: &[f64], c: &[f64], w: &[f64], known_sigma: bool) -> LogLaw {
+    let n = u.len();
+    let lnu: Vec<f64> = u.iter().map(|u| u.ln()).collect();
+    let num: f64 = (0..n).map(|i| w[i] * c[i] * lnu[i]).sum();
+    let lden: f64 = (0..n).map(|i| w[i] * lnu[i] * lnu[i]).sum();
+    let lk = num / lden;
+    let lchi2: f64 = (0..n).map(|i| w[i] * (c[i] - lk * lnu[i]).powi(2)).sum();
+    let lscale = if known_sigma || n <= 1 {
+        1.0
+    } else {
+        lchi2 / (n - 1) as f64
+    };
+    LogLaw {
+        k: lk,
+        k_err: (lscale / lden).sqrt(),
+        goodness: goodness(lchi2, n, 1),
+    }
+}
+
 /// Fit c_v against u = v/v_ref (≠ 1). `alpha`: fix α instead of fitting it.
 pub fn fit_coefficients(
     u: &[f64],
@@ -201,66 +288,27 @@ pub fn fit_coefficients(
     } else {
         chi2_min / dof as f64
     };
-    let (alpha_err, k_err, interval) = if free {
-        let mut jtj = [[0.0; 2]; 2];
-        for i in 0..n {
-            let ua = u[i].powf(a);
-            let row = [ua - 1.0, k * ua * u[i].ln()];
-            for r in 0..2 {
-                for q in 0..2 {
-                    jtj[r][q] += w[i] * row[r] * row[q];
-                }
-            }
+    let errors = if free {
+        free_alpha_errors(u, &w, a, k, &chi2_of, chi2_min, scale)?
+    } else {
+        PowerLawErrors {
+            alpha_err: 0.0,
+            k_err: (scale / den).sqrt(),
+            interval: [a, a],
         }
-        let cov = invert(jtj.iter().map(|r| r.to_vec()).collect()).ok_or("singular")?;
-        // Profile interval: where χ²(α) (K re-fitted) rises by `scale`.
-        let level = chi2_min + scale;
-        let edge = |mut inside: f64, mut outside: f64| {
-            if chi2_of(outside) <= level {
-                return outside;
-            }
-            for _ in 0..200 {
-                let mid = 0.5 * (inside + outside);
-                if chi2_of(mid) <= level {
-                    inside = mid;
-                } else {
-                    outside = mid;
-                }
-            }
-            0.5 * (inside + outside)
-        };
-        let lo = edge(a, ALPHA_RANGE.0);
-        let hi = edge(a, ALPHA_RANGE.1);
-        (
-            (cov[1][1] * scale).sqrt(),
-            (cov[0][0] * scale).sqrt(),
-            [lo, hi],
-        )
-    } else {
-        (0.0, (scale / den).sqrt(), [a, a])
     };
-    // Logarithmic law, one linear parameter.
-    let lnu: Vec<f64> = u.iter().map(|u| u.ln()).collect();
-    let num: f64 = (0..n).map(|i| w[i] * c[i] * lnu[i]).sum();
-    let lden: f64 = (0..n).map(|i| w[i] * lnu[i] * lnu[i]).sum();
-    let lk = num / lden;
-    let lchi2: f64 = (0..n).map(|i| w[i] * (c[i] - lk * lnu[i]).powi(2)).sum();
-    let lscale = if known_sigma || n <= 1 {
-        1.0
-    } else {
-        lchi2 / (n - 1) as f64
-    };
+    let log = log_law(u, c, &w, known_sigma);
     Ok(CoefficientLaw {
         alpha: a,
-        alpha_err,
-        alpha_interval: interval,
+        alpha_err: errors.alpha_err,
+        alpha_interval: errors.interval,
         alpha_fixed: !free,
         alpha_at_bound: at_bound,
         big_k: k,
-        big_k_err: k_err,
+        big_k_err: errors.k_err,
         goodness: goodness(chi2_min, n, params),
-        log_k: lk,
-        log_k_err: (lscale / lden).sqrt(),
-        log_goodness: goodness(lchi2, n, 1),
+        log_k: log.k,
+        log_k_err: log.k_err,
+        log_goodness: log.goodness,
     })
 }
