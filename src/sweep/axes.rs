@@ -318,32 +318,36 @@ pub fn groups(axes: &Axes, base: &Scene) -> Result<Vec<AxisGroup>, AxisError> {
     Ok(out)
 }
 
-/// Check the shape of set `k` of `axes` against the scene's leaves: known
-/// leaf paths, non-empty lists, zip groups of equal length, no path twice.
-fn set_groups(axes: &Axes, set_index: usize, base: &Scene) -> Result<Vec<AxisGroup>, AxisError> {
-    let set = axes.set_path(set_index);
-    let set = set.as_str();
-    let known = leaf_paths(base);
-    let base_value = serde_json::to_value(base).expect("scene serialises");
-    let mut raw: Vec<Vec<(String, String, Vec<Value>)>> = Vec::new();
-    let list = |spec_path: &str, v: &Value| -> Result<Vec<Value>, AxisError> {
-        match v {
-            Value::Array(a) if a.is_empty() => {
-                Err(err(spec_path, "must list at least one value, got []"))
-            }
-            Value::Array(a) => Ok(a.clone()),
-            other => Err(err(
-                spec_path,
-                format!("must be a list of values, got {other}"),
-            )),
+/// One axis as the spec writes it, before its short name is known.
+struct WrittenAxis {
+    path: String,
+    spec_path: String,
+    values: Vec<Value>,
+}
+
+/// The leaves of the base scene, which an axis path must name.
+struct Leaves {
+    known: Vec<String>,
+    scene: Value,
+}
+
+impl Leaves {
+    fn of(base: &Scene) -> Self {
+        Leaves {
+            known: leaf_paths(base),
+            scene: serde_json::to_value(base).expect("scene serialises"),
         }
-    };
-    let check_path = |spec_path: &str, path: &str| -> Result<(), AxisError> {
+    }
+
+    /// Ok when `path` is a leaf; else an error at `spec_path` naming the
+    /// leaves of the group it names, or the nearest known paths.
+    fn check(&self, spec_path: &str, path: &str) -> Result<(), AxisError> {
+        let known = &self.known;
         if known.iter().any(|k| k == path) {
             return Ok(());
         }
         let pointer = format!("/{}", path.replace('.', "/"));
-        if let Some(Value::Object(_)) = base_value.pointer(&pointer) {
+        if let Some(Value::Object(_)) = self.scene.pointer(&pointer) {
             let leaves: Vec<&String> = known
                 .iter()
                 .filter(|k| k.starts_with(&format!("{path}.")))
@@ -364,104 +368,164 @@ fn set_groups(axes: &Axes, set_index: usize, base: &Scene) -> Result<Vec<AxisGro
             spec_path,
             format!(
                 "unknown parameter path {path:?}; nearest known paths: {} (any leaf of model, protocol or particles)",
-                nearest_paths(path, &known).join(", ")
+                nearest_paths(path, known).join(", ")
             ),
         ))
-    };
-    for (key, value) in &axes.sets[set_index] {
-        if key == "zip" {
-            let (objects, is_list): (Vec<&serde_json::Map<String, Value>>, bool) = match value {
-                Value::Object(m) => (vec![m], false),
-                Value::Array(a) => {
-                    let mut v = Vec::new();
-                    for (g, x) in a.iter().enumerate() {
-                        match x {
-                            Value::Object(m) => v.push(m),
-                            other => {
-                                return Err(err(
-                                    format!("{set}.zip[{g}]"),
-                                    format!("must be an object of axes that move together, got {other}"),
-                                ))
-                            }
-                        }
-                    }
-                    (v, true)
-                }
-                other => {
-                    return Err(err(
-                        format!("{set}.zip"),
-                        format!(
-                            "must be an object of axes that move together (or a list of them), got {other}"
-                        ),
-                    ))
-                }
-            };
-            for (g, m) in objects.into_iter().enumerate() {
-                if m.is_empty() {
-                    return Err(err(
-                        if is_list {
-                            format!("{set}.zip[{g}]")
-                        } else {
-                            format!("{set}.zip")
-                        },
-                        "must hold at least one axis, got {}",
-                    ));
-                }
-                let mut group = Vec::new();
-                for (path, v) in m {
-                    let sp = axis_spec_path(set, Some(g), is_list, path);
-                    check_path(&sp, path)?;
-                    group.push((path.clone(), sp.clone(), list(&sp, v)?));
-                }
-                let n = group[0].2.len();
-                if let Some((_, sp, vals)) = group.iter().find(|x| x.2.len() != n) {
-                    return Err(err(
-                        sp.clone(),
-                        format!(
-                            "must list as many values as {} ({n}) in a zip group, got {}",
-                            group[0].1,
-                            vals.len()
-                        ),
-                    ));
-                }
-                raw.push(group);
-            }
-        } else {
-            let sp = axis_spec_path(set, None, false, key);
-            check_path(&sp, key)?;
-            raw.push(vec![(key.clone(), sp.clone(), list(&sp, value)?)]);
-        }
     }
-    let all: Vec<&(String, String, Vec<Value>)> = raw.iter().flatten().collect();
-    for (i, a) in all.iter().enumerate() {
-        if let Some(b) = all[..i].iter().find(|b| b.0 == a.0) {
+
+    /// The axis of leaf `path` with the values `v` (a non-empty list).
+    fn axis(&self, spec_path: String, path: &str, v: &Value) -> Result<WrittenAxis, AxisError> {
+        self.check(&spec_path, path)?;
+        let values = match v {
+            Value::Array(a) if a.is_empty() => {
+                return Err(err(spec_path, "must list at least one value, got []"))
+            }
+            Value::Array(a) => a.clone(),
+            other => {
+                return Err(err(
+                    spec_path,
+                    format!("must be a list of values, got {other}"),
+                ))
+            }
+        };
+        Ok(WrittenAxis {
+            path: path.to_string(),
+            spec_path,
+            values,
+        })
+    }
+}
+
+/// The objects of a `zip` entry (one object, or a list of them).
+struct ZipObjects<'a> {
+    objects: Vec<&'a serde_json::Map<String, Value>>,
+    /// Written as a list.
+    is_list: bool,
+}
+
+fn zip_objects<'a>(set: &str, value: &'a Value) -> Result<ZipObjects<'a>, AxisError> {
+    match value {
+        Value::Object(m) => Ok(ZipObjects {
+            objects: vec![m],
+            is_list: false,
+        }),
+        Value::Array(a) => {
+            let mut v = Vec::new();
+            for (g, x) in a.iter().enumerate() {
+                match x {
+                    Value::Object(m) => v.push(m),
+                    other => {
+                        return Err(err(
+                            format!("{set}.zip[{g}]"),
+                            format!("must be an object of axes that move together, got {other}"),
+                        ))
+                    }
+                }
+            }
+            Ok(ZipObjects {
+                objects: v,
+                is_list: true,
+            })
+        }
+        other => Err(err(
+            format!("{set}.zip"),
+            format!(
+                "must be an object of axes that move together (or a list of them), got {other}"
+            ),
+        )),
+    }
+}
+
+/// The groups of a `zip` entry: each non-empty, its axes known leaves with
+/// as many values as its first.
+fn zip_groups(
+    set: &str,
+    value: &Value,
+    leaves: &Leaves,
+) -> Result<Vec<Vec<WrittenAxis>>, AxisError> {
+    let ZipObjects { objects, is_list } = zip_objects(set, value)?;
+    let mut groups = Vec::new();
+    for (g, m) in objects.into_iter().enumerate() {
+        if m.is_empty() {
             return Err(err(
-                a.1.clone(),
-                format!("sweeps {:?}, which {} already sweeps", a.0, b.1),
+                if is_list {
+                    format!("{set}.zip[{g}]")
+                } else {
+                    format!("{set}.zip")
+                },
+                "must hold at least one axis, got {}",
+            ));
+        }
+        let mut group = Vec::new();
+        for (path, v) in m {
+            group.push(leaves.axis(axis_spec_path(set, Some(g), is_list, path), path, v)?);
+        }
+        let n = group[0].values.len();
+        if let Some(a) = group.iter().find(|a| a.values.len() != n) {
+            return Err(err(
+                a.spec_path.clone(),
+                format!(
+                    "must list as many values as {} ({n}) in a zip group, got {}",
+                    group[0].spec_path,
+                    a.values.len()
+                ),
+            ));
+        }
+        groups.push(group);
+    }
+    Ok(groups)
+}
+
+/// An error at the second axis of a set that sweeps a path an earlier one does.
+fn no_path_twice(groups: &[Vec<WrittenAxis>]) -> Result<(), AxisError> {
+    let all: Vec<&WrittenAxis> = groups.iter().flatten().collect();
+    for (i, a) in all.iter().enumerate() {
+        if let Some(b) = all[..i].iter().find(|b| b.path == a.path) {
+            return Err(err(
+                a.spec_path.clone(),
+                format!("sweeps {:?}, which {} already sweeps", a.path, b.spec_path),
             ));
         }
     }
-    let paths: Vec<String> = all.iter().map(|a| a.0.clone()).collect();
-    let shorts = short_names(&paths);
-    let mut k = 0;
-    Ok(raw
+    Ok(())
+}
+
+/// The groups with the short names of their axes (unique over the set).
+fn named_groups(groups: Vec<Vec<WrittenAxis>>) -> Vec<AxisGroup> {
+    let paths: Vec<String> = groups.iter().flatten().map(|a| a.path.clone()).collect();
+    let mut shorts = short_names(&paths).into_iter();
+    groups
         .into_iter()
         .map(|group| AxisGroup {
             axes: group
                 .into_iter()
-                .map(|(path, spec_path, values)| {
-                    let short = shorts[k].clone();
-                    k += 1;
-                    Axis {
-                        path,
-                        spec_path,
-                        values,
-                        short,
-                    }
+                .map(|a| Axis {
+                    path: a.path,
+                    spec_path: a.spec_path,
+                    values: a.values,
+                    short: shorts.next().expect("one short name per axis"),
                 })
                 .collect(),
         })
-        .collect())
+        .collect()
+}
+
+/// Check the shape of set `k` of `axes` against the scene's leaves: known
+/// leaf paths, non-empty lists, zip groups of equal length, no path twice.
+fn set_groups(axes: &Axes, set_index: usize, base: &Scene) -> Result<Vec<AxisGroup>, AxisError> {
+    let set = axes.set_path(set_index);
+    let leaves = Leaves::of(base);
+    let mut groups: Vec<Vec<WrittenAxis>> = Vec::new();
+    for (key, value) in &axes.sets[set_index] {
+        if key == "zip" {
+            groups.extend(zip_groups(&set, value, &leaves)?);
+        } else {
+            let spec_path = axis_spec_path(&set, None, false, key);
+            groups.push(vec![leaves.axis(spec_path, key, value)?]);
+        }
+    }
+    no_path_twice(&groups)?;
+    Ok(named_groups(groups))
 }
 
 /// serde's words for a type mismatch, in the spec's own terms.
@@ -525,6 +589,101 @@ pub fn variants(axes: &Axes, base: &Scene) -> Result<Vec<Variant>, AxisError> {
     Ok(out)
 }
 
+/// The number of points of the product of `groups` (at most MAX_VARIANTS;
+/// else an error at `set`).
+fn product_size(groups: &[AxisGroup], set: &str) -> Result<usize, AxisError> {
+    groups
+        .iter()
+        .try_fold(1usize, |acc, g| acc.checked_mul(g.len()))
+        .filter(|&t| t <= MAX_VARIANTS)
+        .ok_or_else(|| err(set, format!("must make at most {MAX_VARIANTS} variants")))
+}
+
+/// The value index of each group at point `index` of the product: mixed
+/// radix, the last group fastest.
+fn picks(index: usize, groups: &[AxisGroup]) -> Vec<usize> {
+    let mut rest = index;
+    let mut picks = vec![0usize; groups.len()];
+    for (g, group) in groups.iter().enumerate().rev() {
+        picks[g] = rest % group.len();
+        rest /= group.len();
+    }
+    picks
+}
+
+/// What a point of the product assigns: (leaf, value) per axis, its label,
+/// and the JSON path in the spec of each value.
+struct Point {
+    assignments: Vec<(String, Value)>,
+    label: String,
+    sources: Vec<String>,
+}
+
+impl Point {
+    /// Where in the spec an error at parameter `path` points: the axis value
+    /// that set it, else the set and the variant's label.
+    fn source_of(&self, path: &str, set: &str) -> String {
+        self.assignments
+            .iter()
+            .position(|(p, _)| p == path)
+            .map(|m| self.sources[m].clone())
+            .unwrap_or_else(|| format!("{set} (variant {:?})", self.label))
+    }
+}
+
+/// The scene (as JSON) and the point of the product that `picks` choose.
+fn assign(base: &Value, groups: &[AxisGroup], picks: &[usize]) -> (Value, Point) {
+    let mut value = base.clone();
+    let mut assignments = Vec::new();
+    let mut label = Vec::new();
+    let mut sources = Vec::new();
+    for (group, &k) in groups.iter().zip(picks) {
+        for axis in &group.axes {
+            let pointer = format!("/{}", axis.path.replace('.', "/"));
+            *value.pointer_mut(&pointer).expect("known leaf") = axis.values[k].clone();
+            assignments.push((axis.path.clone(), axis.values[k].clone()));
+            label.push(format!("{}={}", axis.short, label_value(&axis.values[k])));
+            sources.push(format!("{}[{k}]", axis.spec_path));
+        }
+    }
+    let point = Point {
+        assignments,
+        label: label.join(" "),
+        sources,
+    };
+    (value, point)
+}
+
+/// The scene of a point, read and validated as a spec's would be (errors at
+/// the axis value responsible).
+fn scene_of(value: Value, point: &Point, set: &str) -> Result<Scene, AxisError> {
+    let scene: Scene = match serde_path_to_error::deserialize(value) {
+        Ok(s) => s,
+        Err(e) => {
+            let path = e.path().to_string();
+            let message = plain_type_message(&e.into_inner().to_string());
+            return Err(err(
+                point.source_of(&path, set),
+                format!("{path}: {message}"),
+            ));
+        }
+    };
+    let probe = JobParams {
+        model: scene.model.clone(),
+        protocol: scene.protocol.clone(),
+        particles: scene.particles,
+        strain_per_step: 1e-6,
+        seed: 1,
+    };
+    if let Err(e) = probe.validate() {
+        return Err(err(
+            point.source_of(&e.path, set),
+            format!("{}: must be {}, got {}", e.path, e.expected, e.found),
+        ));
+    }
+    Ok(scene)
+}
+
 /// The variants of set `k` of `axes`: the product of its axis groups.
 fn set_variants(axes: &Axes, set_index: usize, base: &Scene) -> Result<Vec<Variant>, AxisError> {
     let groups = set_groups(axes, set_index, base)?;
@@ -536,84 +695,26 @@ fn set_variants(axes: &Axes, set_index: usize, base: &Scene) -> Result<Vec<Varia
             scene: base.clone(),
         }]);
     }
+    let set = axes.set_path(set_index);
     let base_value = serde_json::to_value(base).expect("scene serialises");
-    let total = groups
-        .iter()
-        .try_fold(1usize, |acc, g| acc.checked_mul(g.len()))
-        .filter(|&t| t <= MAX_VARIANTS)
-        .ok_or_else(|| {
-            err(
-                axes.set_path(set_index),
-                format!("must make at most {MAX_VARIANTS} variants"),
-            )
-        })?;
+    let total = product_size(&groups, &set)?;
     let mut out: Vec<Variant> = Vec::with_capacity(total);
     for index in 0..total {
-        // Mixed radix, the last group fastest.
-        let mut rest = index;
-        let mut picks = vec![0usize; groups.len()];
-        for (g, group) in groups.iter().enumerate().rev() {
-            picks[g] = rest % group.len();
-            rest /= group.len();
-        }
-        let mut value = base_value.clone();
-        let mut assignments = Vec::new();
-        let mut label = Vec::new();
-        let mut sources = Vec::new();
-        for (group, &k) in groups.iter().zip(&picks) {
-            for axis in &group.axes {
-                let pointer = format!("/{}", axis.path.replace('.', "/"));
-                *value.pointer_mut(&pointer).expect("known leaf") = axis.values[k].clone();
-                assignments.push((axis.path.clone(), axis.values[k].clone()));
-                label.push(format!("{}={}", axis.short, label_value(&axis.values[k])));
-                sources.push(format!("{}[{k}]", axis.spec_path));
-            }
-        }
-        let label = label.join(" ");
-        let scene: Scene = match serde_path_to_error::deserialize(value) {
-            Ok(s) => s,
-            Err(e) => {
-                let path = e.path().to_string();
-                let message = plain_type_message(&e.into_inner().to_string());
-                let at = assignments
-                    .iter()
-                    .position(|(p, _)| *p == path)
-                    .map(|m| sources[m].clone())
-                    .unwrap_or_else(|| format!("{} (variant {label:?})", axes.set_path(set_index)));
-                return Err(err(at, format!("{path}: {message}")));
-            }
-        };
-        let probe = JobParams {
-            model: scene.model.clone(),
-            protocol: scene.protocol.clone(),
-            particles: scene.particles,
-            strain_per_step: 1e-6,
-            seed: 1,
-        };
-        if let Err(e) = probe.validate() {
-            let at = assignments
-                .iter()
-                .position(|(p, _)| *p == e.path)
-                .map(|m| sources[m].clone())
-                .unwrap_or_else(|| format!("{} (variant {label:?})", axes.set_path(set_index)));
-            return Err(err(
-                at,
-                format!("{}: must be {}, got {}", e.path, e.expected, e.found),
-            ));
-        }
+        let (value, point) = assign(&base_value, &groups, &picks(index, &groups));
+        let scene = scene_of(value, &point, &set)?;
         if let Some(other) = out.iter().find(|v| v.scene == scene) {
             return Err(err(
-                axes.set_path(set_index),
+                set,
                 format!(
-                    "variants {:?} and {label:?} give the same parameters (an axis lists one value twice?)",
-                    other.label
+                    "variants {:?} and {:?} give the same parameters (an axis lists one value twice?)",
+                    other.label, point.label
                 ),
             ));
         }
         out.push(Variant {
             index,
-            label,
-            assignments,
+            label: point.label,
+            assignments: point.assignments,
             scene,
         });
     }
