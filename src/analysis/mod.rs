@@ -153,6 +153,33 @@ pub struct AnalysisReport {
 /// The densities at which dynamic minus static pressure is reported.
 pub const DYNAMIC_DENSITIES: [f64; 4] = [0.80, 0.85, 0.90, 0.95];
 
+/// How far below a density of [`DYNAMIC_DENSITIES`] a campaign may stop for
+/// its last sampled density to stand for it.
+const DYNAMIC_REACH: f64 = 0.01;
+/// Rounding slack of a density compared with a bound: grid densities are
+/// ρ₀ + kΔρ, so one that should equal a bound may miss it in the last bits.
+const DENSITY_SLACK: f64 = 1e-12;
+/// Slack of the reach of [`DYNAMIC_REACH`], for the same reason.
+const REACH_SLACK: f64 = 1e-9;
+/// Points in the window that a rate's Δp needs to enter stage 1 of the rate law.
+const MIN_SERIES_POINTS: usize = 3;
+/// Points in the window that the coordination fit needs (two parameters and
+/// at least one degree of freedom for its scale).
+const MIN_COORDINATION_POINTS: usize = 3;
+/// The reference rate of Δp when neither the options nor the campaign name
+/// one (the study's).
+const DEFAULT_REFERENCE_RATE: &str = "v3";
+
+/// Whether density `rho` lies in `window` (bounds included, up to rounding).
+fn in_window(rho: f64, window: [f64; 2]) -> bool {
+    rho >= window[0] - DENSITY_SLACK && rho <= window[1] + DENSITY_SLACK
+}
+
+/// Whether a standard error can weight a fit: finite and positive.
+fn usable_sigma(sigma: f64) -> bool {
+    sigma.is_finite() && sigma > 0.0
+}
+
 struct Curves {
     densification: Vec<EnsembleCurve>,
     relaxation: Vec<EnsembleCurve>,
@@ -172,6 +199,15 @@ fn curves(data: &CampaignData, grid: &[f64], picks: &[Vec<usize>]) -> Curves {
     }
 }
 
+/// The input of stage 1 of the rate law: the rates (indices into
+/// `data.rates`) whose Δp has enough points in the window, their series, and
+/// whether every σ was usable (else all are 1 and the covariance is scaled).
+struct Stage1Input {
+    rates: Vec<usize>,
+    series: Vec<Series>,
+    known_sigma: bool,
+}
+
 /// Stage-1 series of the rate law: Δp of each non-reference rate in the window.
 fn series(
     c: &Curves,
@@ -179,7 +215,7 @@ fn series(
     rho0: f64,
     window: [f64; 2],
     usable: &[usize],
-) -> (Vec<usize>, Vec<Series>, bool) {
+) -> Stage1Input {
     let refc = &c.densification[reference];
     let mut known = true;
     let mut idx = Vec::new();
@@ -195,21 +231,21 @@ fn series(
             sigma: vec![],
         };
         for (i, &rho) in cur.x.iter().enumerate() {
-            if rho < window[0] - 1e-12 || rho > window[1] + 1e-12 {
+            if !in_window(rho, window) {
                 continue;
             }
             let (Some(pr), Some(er)) = (refc.mean_at(rho), refc.sem_at(rho)) else {
                 continue;
             };
             let sigma = (cur.sem[i].powi(2) + er.powi(2)).sqrt();
-            if !(sigma.is_finite() && sigma > 0.0) {
+            if !usable_sigma(sigma) {
                 known = false;
             }
             s.x.push(rho - rho0);
             s.y.push(cur.mean[i] - pr);
             s.sigma.push(sigma);
         }
-        if s.x.len() >= 3 {
+        if s.x.len() >= MIN_SERIES_POINTS {
             idx.push(k);
             out.push(s);
         }
@@ -219,11 +255,22 @@ fn series(
             s.sigma.iter_mut().for_each(|v| *v = 1.0);
         }
     }
-    (idx, out, known)
+    Stage1Input {
+        rates: idx,
+        series: out,
+        known_sigma: known,
+    }
 }
 
-/// a, σ_a, b, σ_b and the (ρ, k_av) points of a coordination fit.
-type CoordinationFit = (f64, f64, f64, f64, Vec<(f64, f64)>);
+/// A coordination fit k_av = a + bρ²: a, b with their 1σ, and the (ρ, k_av)
+/// points fitted.
+struct CoordinationFit {
+    a: f64,
+    a_err: f64,
+    b: f64,
+    b_err: f64,
+    points: Vec<(f64, f64)>,
+}
 
 /// Fit k_av = a + bρ² to the pooled ensemble coordination in the window.
 fn coordination_fit(c: &Curves, usable: &[usize], window: [f64; 2]) -> Option<CoordinationFit> {
@@ -231,15 +278,12 @@ fn coordination_fit(c: &Curves, usable: &[usize], window: [f64; 2]) -> Option<Co
     for &k in usable {
         let cur = &c.densification[k];
         for (i, &rho) in cur.x.iter().enumerate() {
-            if rho >= window[0] - 1e-12
-                && rho <= window[1] + 1e-12
-                && cur.coordination[i].is_finite()
-            {
+            if in_window(rho, window) && cur.coordination[i].is_finite() {
                 pts.push((rho, cur.coordination[i]));
             }
         }
     }
-    if pts.len() < 3 {
+    if pts.len() < MIN_COORDINATION_POINTS {
         return None;
     }
     let ones = vec![1.0; pts.len()];
@@ -247,13 +291,13 @@ fn coordination_fit(c: &Curves, usable: &[usize], window: [f64; 2]) -> Option<Co
     let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
     let (beta, cov, chi2) = stats::weighted_lstsq(&[ones.clone(), sq], &y, &ones)?;
     let s2 = chi2 / (pts.len() - 2) as f64;
-    Some((
-        beta[0],
-        (cov[0][0] * s2).sqrt(),
-        beta[1],
-        (cov[1][1] * s2).sqrt(),
-        pts,
-    ))
+    Some(CoordinationFit {
+        a: beta[0],
+        a_err: (cov[0][0] * s2).sqrt(),
+        b: beta[1],
+        b_err: (cov[1][1] * s2).sqrt(),
+        points: pts,
+    })
 }
 
 /// The standard errors of a curve as fit weights, when every one is usable.
@@ -261,7 +305,7 @@ fn weights(curve: &EnsembleCurve) -> Option<&[f64]> {
     curve
         .sem
         .iter()
-        .all(|s| s.is_finite() && *s > 0.0)
+        .all(|&s| usable_sigma(s))
         .then_some(curve.sem.as_slice())
 }
 
@@ -344,7 +388,7 @@ fn reference_rate(s: &Setup, notes: &mut Vec<String>) -> Option<usize> {
         None => s
             .usable
             .iter()
-            .find(|&&k| data.rates[k].name == "v3")
+            .find(|&&k| data.rates[k].name == DEFAULT_REFERENCE_RATE)
             .copied()
             .or_else(|| {
                 let slowest = s.usable.iter().copied().min_by(|&a, &b| {
@@ -354,7 +398,7 @@ fn reference_rate(s: &Setup, notes: &mut Vec<String>) -> Option<usize> {
                 });
                 if let Some(k) = slowest {
                     notes.push(format!(
-                        "rate law: no rate v3 with finished jobs; reference is the slowest rate, {}",
+                        "rate law: no rate {DEFAULT_REFERENCE_RATE} with finished jobs; reference is the slowest rate, {}",
                         data.rates[k].name
                     ));
                 }
@@ -363,14 +407,22 @@ fn reference_rate(s: &Setup, notes: &mut Vec<String>) -> Option<usize> {
     }
 }
 
-/// Both stages of the rate law on one set of curves: the rates fitted (their
-/// indices), β and the c_v, and c_v = c₀ + k_v v^α.
-fn fit_rate_law(
-    s: &Setup,
-    curves: &Curves,
-    reference: usize,
-) -> Result<(Vec<usize>, PowerFit, CoefficientLaw), String> {
-    let (idx, series, known) = series(curves, reference, s.rho0, s.window, &s.usable);
+/// Both stages of the rate law on one set of curves.
+struct RateLawFit {
+    /// The rates fitted (indices into `data.rates`), in the order of `stage1.c`.
+    rates: Vec<usize>,
+    /// β and the c_v.
+    stage1: PowerFit,
+    /// c_v = c₀ + k_v v^α, and the logarithmic law.
+    law: CoefficientLaw,
+}
+
+fn fit_rate_law(s: &Setup, curves: &Curves, reference: usize) -> Result<RateLawFit, String> {
+    let Stage1Input {
+        rates: idx,
+        series,
+        known_sigma: known,
+    } = series(curves, reference, s.rho0, s.window, &s.usable);
     if idx.is_empty() {
         return Err("no rate besides the reference has data in the window".into());
     }
@@ -381,7 +433,11 @@ fn fit_rate_law(
         .map(|&k| s.data.rates[k].strain_rate_per_s / v_ref)
         .collect();
     let law = ratelaw::fit_coefficients(&u, &stage1.c, &stage1.c_err, s.options.alpha, known)?;
-    Ok((idx, stage1, law))
+    Ok(RateLawFit {
+        rates: idx,
+        stage1,
+        law,
+    })
 }
 
 /// Dynamic minus static pressure p(ρ, v) − p_stat(ρ) of every usable rate at
@@ -403,7 +459,7 @@ fn dynamic_pressures(
             let cur = &curves.densification[k];
             let Some(&last) = cur.x.last() else { continue };
             let rho = if target > last { last } else { target };
-            if target - rho > 0.01 + 1e-9 {
+            if target - rho > DYNAMIC_REACH + REACH_SLACK {
                 continue;
             }
             let (Some(p), Some(e), Some(pr), Some(er)) = (
@@ -429,10 +485,35 @@ fn dynamic_pressures(
     dynamic
 }
 
+/// The law of c_v that the information criterion prefers, "power" or
+/// "logarithmic", and the criterion: AICc where it is defined for both laws,
+/// else plain AIC (few rates) with the reason.
+fn preferred_law(law: &CoefficientLaw) -> (&'static str, String) {
+    let (pa, la, criterion) = if law.goodness.aicc.is_finite() && law.log_goodness.aicc.is_finite()
+    {
+        (law.goodness.aicc, law.log_goodness.aicc, "AICc".to_string())
+    } else {
+        (
+            law.goodness.aic,
+            law.log_goodness.aic,
+            format!(
+                "AIC, because AICc is undefined with {} coefficients c_v for {} parameters (it needs more than parameters + 1)",
+                law.goodness.points, law.goodness.parameters
+            ),
+        )
+    };
+    let preferred = if pa <= la { "power" } else { "logarithmic" };
+    (preferred, criterion)
+}
+
 /// The rate law against `reference` and what follows from it (bootstrap
 /// errors left NaN for [`apply_bootstrap`]).
 fn rate_law(s: &Setup, curves: &Curves, reference: usize) -> Result<RateLaw, String> {
-    let (idx, stage1, law) = fit_rate_law(s, curves, reference)?;
+    let RateLawFit {
+        rates: idx,
+        stage1,
+        law,
+    } = fit_rate_law(s, curves, reference)?;
     let data = s.data;
     let v_ref = data.rates[reference].strain_rate_per_s;
     let k_v = law.big_k / v_ref.powf(law.alpha);
@@ -446,21 +527,7 @@ fn rate_law(s: &Setup, curves: &Curves, reference: usize) -> Result<RateLaw, Str
         .map(|(&rho, &p)| (rho, p + c0 * (rho - s.rho0).powf(stage1.beta)))
         .collect();
     let dynamic = dynamic_pressures(s, curves, reference, &stage1, &law);
-    // AICc where it is defined for both laws, else plain AIC (few rates).
-    let (pa, la, criterion) = if law.goodness.aicc.is_finite() && law.log_goodness.aicc.is_finite()
-    {
-        (law.goodness.aicc, law.log_goodness.aicc, "AICc".to_string())
-    } else {
-        (
-                law.goodness.aic,
-                law.log_goodness.aic,
-                format!(
-                    "AIC, because AICc is undefined with {} coefficients c_v for {} parameters (it needs more than parameters + 1)",
-                    law.goodness.points, law.goodness.parameters
-                ),
-            )
-    };
-    let preferred = if pa <= la { "power" } else { "logarithmic" };
+    let (preferred, criterion) = preferred_law(&law);
     Ok(RateLaw {
         reference: data.rates[reference].name.clone(),
         reference_strain_rate_per_s: v_ref,
@@ -494,8 +561,17 @@ fn rate_law(s: &Setup, curves: &Curves, reference: usize) -> Result<RateLaw, Str
 /// The coordination fit, the asymptote's curve and each rate's distance from
 /// it at its highest pressure.
 fn asymptote(s: &Setup, curves: &Curves, notes: &mut Vec<String>) -> Option<Asymptote> {
-    let Some((a, a_err, b, b_err, points)) = coordination_fit(curves, &s.usable, s.window) else {
-        notes.push("asymptote: fewer than 3 coordination points in the window".into());
+    let Some(CoordinationFit {
+        a,
+        a_err,
+        b,
+        b_err,
+        points,
+    }) = coordination_fit(curves, &s.usable, s.window)
+    else {
+        notes.push(format!(
+            "asymptote: fewer than {MIN_COORDINATION_POINTS} coordination points in the window"
+        ));
         return None;
     };
     let coefficients = Coefficients::new(&s.data.model);
@@ -578,19 +654,20 @@ fn bootstrap(
             }
         }
         if let (Some(law), Some(r)) = (rate_law, reference) {
-            if let Ok((idx, s1, l)) = fit_rate_law(s, &c, r) {
-                out.beta.push(s1.beta);
-                out.alpha.push(l.alpha);
+            if let Ok(fit) = fit_rate_law(s, &c, r) {
+                out.beta.push(fit.stage1.beta);
+                out.alpha.push(fit.law.alpha);
                 for (m, coef) in law.coefficients.iter().enumerate() {
-                    if let Some(pos) = idx.iter().position(|&k| data.rates[k].name == coef.rate) {
-                        out.c[m].push(s1.c[pos]);
+                    let fitted = |&k: &usize| data.rates[k].name == coef.rate;
+                    if let Some(pos) = fit.rates.iter().position(fitted) {
+                        out.c[m].push(fit.stage1.c[pos]);
                     }
                 }
             }
         }
-        if let Some((a, _, b, _, _)) = coordination_fit(&c, &s.usable, s.window) {
-            out.a.push(a);
-            out.b.push(b);
+        if let Some(fit) = coordination_fit(&c, &s.usable, s.window) {
+            out.a.push(fit.a);
+            out.b.push(fit.b);
         }
     }
     out
