@@ -3,11 +3,9 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use clap::{Args, ValueEnum};
-use rusqlite::types::ValueRef;
-use rusqlite::Rows;
-
+use crate::store::query::{Cell, QueryError, UserQuery};
 use crate::store::Store;
+use clap::{Args, ValueEnum};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum Format {
@@ -28,25 +26,25 @@ pub struct QueryArgs {
     pub format: Format,
 }
 
-fn text(v: ValueRef) -> String {
-    match v {
-        ValueRef::Null => String::new(),
-        ValueRef::Integer(i) => i.to_string(),
-        ValueRef::Real(f) => f.to_string(),
-        ValueRef::Text(t) => String::from_utf8_lossy(t).into_owned(),
-        ValueRef::Blob(b) => format!("<{} bytes>", b.len()),
+fn text(v: &Cell) -> String {
+    match *v {
+        Cell::Null => String::new(),
+        Cell::Integer(i) => i.to_string(),
+        Cell::Real(f) => f.to_string(),
+        Cell::Text(t) => String::from_utf8_lossy(t).into_owned(),
+        Cell::Blob(n) => format!("<{n} bytes>"),
     }
 }
 
-fn json(v: ValueRef) -> serde_json::Value {
-    match v {
-        ValueRef::Null => serde_json::Value::Null,
-        ValueRef::Integer(i) => i.into(),
-        ValueRef::Real(f) => {
+fn json(v: &Cell) -> serde_json::Value {
+    match *v {
+        Cell::Null => serde_json::Value::Null,
+        Cell::Integer(i) => i.into(),
+        Cell::Real(f) => {
             serde_json::Number::from_f64(f).map_or(serde_json::Value::Null, Into::into)
         }
-        ValueRef::Text(t) => String::from_utf8_lossy(t).into_owned().into(),
-        ValueRef::Blob(b) => format!("<{} bytes>", b.len()).into(),
+        Cell::Text(t) => String::from_utf8_lossy(t).into_owned().into(),
+        Cell::Blob(n) => format!("<{n} bytes>").into(),
     }
 }
 
@@ -61,109 +59,80 @@ fn csv_field(s: &str) -> String {
 pub fn run(args: &QueryArgs) -> anyhow::Result<()> {
     let db = super::resolve_db(&args.db)?;
     let store = Store::open_read_only(&db)?;
-    let conn = store.connection();
-    let sql_error = |e: rusqlite::Error| explain(&db, e);
-    let mut st = conn.prepare(&args.sql).map_err(sql_error)?;
-    let names: Vec<String> = st.column_names().map(|s| s.to_string()).collect();
-    let mut rows = st.query([]).map_err(sql_error)?;
+    let query = store.user_query(&args.sql).map_err(explain)?;
     let mut out = std::io::stdout().lock();
     match args.format {
-        Format::Csv => write_csv(&mut out, &names, &mut rows, &sql_error),
-        Format::Json => write_json(&mut out, &names, &mut rows, &sql_error),
-        Format::Table => write_table(&mut out, &names, &mut rows, &sql_error),
+        Format::Csv => write_csv(&mut out, query),
+        Format::Json => write_json(&mut out, query),
+        Format::Table => write_table(&mut out, query),
     }
 }
 
-/// SQLite's words, with the database and, for a write, why it is refused.
-fn explain(db: &std::path::Path, e: rusqlite::Error) -> anyhow::Error {
-    let readonly = matches!(e.sqlite_error_code(), Some(rusqlite::ErrorCode::ReadOnly))
-        || e.to_string().contains("readonly");
-    if readonly {
-        anyhow::anyhow!(
-            "{}: `sweep query` is read-only by design, so that nothing it runs can change results \
-             (SQLite refused the write: {e}); change the database with sqlite3 if you must",
-            db.display()
-        )
-    } else {
-        anyhow::anyhow!("{}: {e}", db.display())
+/// The store's error as the command's; an output error stays an I/O error,
+/// so that a closed stdout (`sweep query … | head`) ends the command quietly.
+fn explain(e: QueryError) -> anyhow::Error {
+    match e {
+        QueryError::Output(io) => io.into(),
+        other => other.into(),
     }
 }
 
-/// What turns an SQLite error into the command's.
-type Explain<'a> = dyn Fn(rusqlite::Error) -> anyhow::Error + 'a;
-
-fn write_csv(
-    out: &mut impl Write,
-    names: &[String],
-    rows: &mut Rows,
-    explain: &Explain,
-) -> anyhow::Result<()> {
+fn write_csv(out: &mut impl Write, query: UserQuery) -> anyhow::Result<()> {
     writeln!(
         out,
         "{}",
-        names
+        query
+            .columns()
             .iter()
             .map(|n| csv_field(n))
             .collect::<Vec<_>>()
             .join(",")
     )?;
-    while let Some(r) = rows.next().map_err(explain)? {
-        let fields: Vec<String> = (0..names.len())
-            .map(|k| csv_field(&text(r.get_ref_unwrap(k))))
-            .collect();
-        writeln!(out, "{}", fields.join(","))?;
-    }
-    Ok(())
+    query
+        .for_each(|cells| {
+            let fields: Vec<String> = cells.iter().map(|c| csv_field(&text(c))).collect();
+            writeln!(out, "{}", fields.join(","))
+        })
+        .map_err(explain)
 }
 
 /// An array of objects, written by hand so that the keys keep the SELECT's order.
-fn write_json(
-    out: &mut impl Write,
-    names: &[String],
-    rows: &mut Rows,
-    explain: &Explain,
-) -> anyhow::Result<()> {
+fn write_json(out: &mut impl Write, query: UserQuery) -> anyhow::Result<()> {
     writeln!(out, "[")?;
+    let names = query.columns().to_vec();
     let mut first = true;
-    while let Some(r) = rows.next().map_err(explain)? {
-        let fields: Vec<String> = names
-            .iter()
-            .enumerate()
-            .map(|(k, n)| {
-                format!(
-                    "    {}: {}",
-                    serde_json::Value::from(n.as_str()),
-                    json(r.get_ref_unwrap(k))
-                )
-            })
-            .collect();
-        write!(
-            out,
-            "{}  {{\n{}\n  }}",
-            if first { "" } else { ",\n" },
-            fields.join(",\n")
-        )?;
-        first = false;
-    }
+    query
+        .for_each(|cells| {
+            let fields: Vec<String> = names
+                .iter()
+                .zip(cells)
+                .map(|(n, c)| format!("    {}: {}", serde_json::Value::from(n.as_str()), json(c)))
+                .collect();
+            write!(
+                out,
+                "{}  {{\n{}\n  }}",
+                if first { "" } else { ",\n" },
+                fields.join(",\n")
+            )?;
+            first = false;
+            Ok(())
+        })
+        .map_err(explain)?;
     writeln!(out, "{}]", if first { "" } else { "\n" })?;
     Ok(())
 }
 
 /// Columns padded to their widest cell, a rule under the names, the row count.
-fn write_table(
-    out: &mut impl Write,
-    names: &[String],
-    rows: &mut Rows,
-    explain: &Explain,
-) -> anyhow::Result<()> {
+fn write_table(out: &mut impl Write, query: UserQuery) -> anyhow::Result<()> {
+    let names = query.columns().to_vec();
+    let names = &names[..];
     let mut table: Vec<Vec<String>> = Vec::new();
-    while let Some(r) = rows.next().map_err(explain)? {
-        table.push(
-            (0..names.len())
-                .map(|k| text(r.get_ref_unwrap(k)))
-                .collect(),
-        );
-    }
+    query
+        .for_each(|cells| {
+            table.push(cells.iter().map(text).collect());
+            Ok(())
+        })
+        .map_err(explain)?;
     let widths: Vec<usize> = (0..names.len())
         .map(|k| {
             table

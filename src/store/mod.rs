@@ -14,6 +14,7 @@ use rusqlite_migration::{Migrations, M};
 pub mod analysis;
 pub mod compare;
 pub mod lookup;
+pub mod query;
 pub mod shards;
 pub mod snapshots;
 
@@ -223,10 +224,6 @@ impl Store {
 
     pub fn path(&self) -> &Path {
         &self.path
-    }
-
-    pub fn connection(&self) -> &Connection {
-        &self.conn
     }
 
     /// Run `f` in one transaction, committed if it succeeds.
