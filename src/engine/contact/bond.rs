@@ -48,6 +48,17 @@ impl Bond {
         contact_radius.max(self.neck_radius)
     }
 
+    /// The tension −k_b h of a bond at overlap `h`: positive where it is
+    /// stretched (h < 0), 0 in compression, where Hertz acts.
+    #[inline(always)]
+    pub fn tension(&self, h: f64) -> f64 {
+        if h < 0.0 {
+            -self.tension_stiffness * h
+        } else {
+            0.0
+        }
+    }
+
     /// Flexural stiffness k_r at effective radius `a_e`.
     #[inline(always)]
     pub fn flexure_stiffness(&self, a_e: f64) -> f64 {
@@ -55,7 +66,8 @@ impl Bond {
     }
 
     /// The largest neck stress of a bond carrying `tension` (≥ 0), moment `moment`
-    /// and tangential force `tangential`, at effective radius `a_e`.
+    /// and tangential force `tangential`, at effective radius `a_e`: the bond
+    /// breaks where it exceeds [`Bond::strength`].
     #[inline(always)]
     pub fn neck_stress(&self, tension: f64, moment: f64, tangential: f64, a_e: f64) -> f64 {
         let area = std::f64::consts::PI * a_e * a_e;

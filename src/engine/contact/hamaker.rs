@@ -42,10 +42,15 @@ impl Hamaker {
         }
     }
 
-    /// Attractive force magnitude at centre distance `r` (caller checks r < cutoff).
+    /// Attractive force magnitude at centre distance `r`: capped at d + δ₀,
+    /// shifted, zero at and beyond the cutoff.
     #[inline(always)]
     pub fn force(&self, r: f64) -> f64 {
-        sphere_force(self.constant, r.max(self.min_distance)) - self.shift
+        if r < self.cutoff {
+            sphere_force(self.constant, r.max(self.min_distance)) - self.shift
+        } else {
+            0.0
+        }
     }
 
     /// Force at contact, f_a(d + δ₀) with the shift: the value the initial structure balances.

@@ -25,7 +25,8 @@ impl Hertz {
         self.stiffness * h * sqrt_h * (1.0 + self.c_h * h)
     }
 
-    /// df_e/dh at overlap `h`: K_H √h (3/2 + 5/2 c_H h).
+    /// df_e/dh at overlap `h`: K_H √h (3/2 + 5/2 c_H h), the stiffness of the
+    /// normal viscous partner A f_e'(h) ḣ (MODEL.md §2.2).
     #[inline(always)]
     pub fn stiffness_at(&self, h: f64, sqrt_h: f64) -> f64 {
         self.stiffness * sqrt_h * (1.5 + 2.5 * self.c_h * h)

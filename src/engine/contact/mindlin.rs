@@ -4,6 +4,8 @@
 //! radius. When c_m a E |ξ| exceeds μ f_e the contact slides: ξ is cut back to
 //! the limit and the viscous part is dropped.
 
+use super::viscous::Viscous;
+
 /// Coefficients of the tangential law.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mindlin {
@@ -14,7 +16,7 @@ pub struct Mindlin {
 }
 
 /// Result of one evaluation of the tangential law.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Tangential {
     /// Tangential force f_t (the force on j is −f_t t).
     pub force: f64,
@@ -22,6 +24,11 @@ pub struct Tangential {
     pub displacement: f64,
     /// Whether the contact slid (Coulomb limit reached).
     pub sliding: bool,
+    /// What the slip took: the limit force times the slip |ξ_trial| − |ξ_cut|
+    /// (0 while sticking; units of E d³).
+    pub slip: f64,
+    /// The dashpot's power A k_t ξ̇² (0 while sliding or without the viscous law).
+    pub viscous_power: f64,
 }
 
 impl Mindlin {
@@ -38,10 +45,12 @@ impl Mindlin {
         self.c_m * a
     }
 
-    /// Advance ξ by ξ̇ dt and evaluate the force.
+    /// Advance ξ by ξ̇ dt and evaluate the force of a pair in contact.
     ///
-    /// `viscous_time` is A (0 when the viscous law is off); `limit` is μ f_e, or
-    /// `f64::INFINITY` for a bonded pair, which does not slide.
+    /// `viscous` is the viscous law (`None` when it is off); `limit` is μ f_e,
+    /// or `f64::INFINITY` for a bonded pair, which does not slide. The spring
+    /// alone is compared with the limit; a sliding contact is cut back to
+    /// |k_t ξ| = limit and carries the limit force, without its dashpot.
     #[inline(always)]
     pub fn evaluate(
         &self,
@@ -49,27 +58,32 @@ impl Mindlin {
         xi: f64,
         xi_rate: f64,
         dt: f64,
-        viscous_time: f64,
+        viscous: Option<&Viscous>,
         limit: f64,
     ) -> Tangential {
-        let xi_new = xi + xi_rate * dt;
-        let elastic = stiffness * xi_new;
-        if elastic.abs() > limit {
+        let xi_trial = xi + xi_rate * dt;
+        let spring = stiffness * xi_trial;
+        if spring.abs() > limit {
             let cut = if stiffness > 0.0 {
-                (limit / stiffness).copysign(xi_new)
+                limit / stiffness
             } else {
                 0.0
             };
             Tangential {
-                force: limit.copysign(xi_new),
-                displacement: cut,
+                force: limit.copysign(xi_trial),
+                displacement: cut.copysign(xi_trial),
                 sliding: true,
+                slip: limit * (xi_trial.abs() - cut),
+                viscous_power: 0.0,
             }
         } else {
+            let dashpot = viscous.map_or(0.0, |v| v.partner(stiffness, xi_rate));
             Tangential {
-                force: elastic + stiffness * viscous_time * xi_rate,
-                displacement: xi_new,
+                force: spring + dashpot,
+                displacement: xi_trial,
                 sliding: false,
+                slip: 0.0,
+                viscous_power: dashpot * xi_rate,
             }
         }
     }

@@ -1,16 +1,26 @@
-//! The interaction laws of MODEL.md §2, one file per law, and their reduced coefficients.
+//! The interaction laws of MODEL.md §2, one file per law, their reduced
+//! coefficients, and the scalar reference of the pair kernel.
 //!
 //! Like the slots of LAMMPS `pair granular`, each law is a small `Copy` struct
-//! of precomputed coefficients with inline evaluation functions; the pair
-//! kernel (`engine::forces`) evaluates them in a fixed order (geometry →
-//! elastic → viscous → attraction → bond tension → tangential → flexure →
-//! bond breaking) and is specialised at compile time on the set of laws that
-//! are on, so a law that is off costs nothing.
+//! of precomputed coefficients with scalar evaluation functions.
+//! [`reference::pair`] composes them for one pair in the kernel's order
+//! (geometry → bond classification → elastic → viscous → bond tension →
+//! attraction → tangential → force and torques → flexure → bond breaking):
+//! it is the readable statement of what the pair kernel (`engine::forces`)
+//! computes, and `tests/reference_laws.rs` holds the kernel to it pair by
+//! pair over random pairs in every regime and law set. The kernel does not
+//! call these functions: it evaluates the same formulas eight pairs at a time
+//! on lanes (with fused multiply-adds and a few products reordered, so the
+//! two agree to rounding, not bit for bit), specialised at compile time on
+//! the set of laws that are on, so a law that is off costs nothing. The
+//! engine uses the laws' scalar functions directly where one value is
+//! needed: energies for the ledger, h_eq, the breaking stretch.
 
 pub mod bond;
 pub mod hamaker;
 pub mod hertz;
 pub mod mindlin;
+pub mod reference;
 pub mod viscous;
 
 pub use bond::Bond;

@@ -58,8 +58,10 @@ pub struct Loads<'a> {
     pub sums: &'a mut ParticleSums,
 }
 
-/// The energy the dissipative laws took in one step (units of E d³; zero
-/// when the history does not advance).
+/// The energy the dissipative laws took in one step (units of E d³). The
+/// dashpots' is zero when the history does not advance (dt = 0); the slip and
+/// the breakage are what the Coulomb cut and the breaks of this evaluation
+/// took, which a stored history beyond the limits gives even then.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Dissipation {
     /// Every dashpot: the normal partner of Hertz and of the bond tension,
