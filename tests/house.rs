@@ -1,0 +1,292 @@
+//! The house rules of ARCHITECTURE.md, checked on the sources: which module
+//! may use which, who speaks SQL, who prints, who spawns threads and runs
+//! commands, what the engine may not touch, and how long a function may be.
+//!
+//! The checks read `src/` as text (rustfmt's layout: a function's closing
+//! brace at its own indentation). A module's own tests (`#[cfg(test)]` to
+//! the end of the file) are left out: they may reach further than the code.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The longest a function may be, in lines, outside the pair kernel.
+const MAX_FUNCTION_LINES: usize = 120;
+/// The pair kernel, exempt from the length rule: its walk over chunks of
+/// eight lanes is one pipeline that reads best whole (ARCHITECTURE.md).
+const KERNEL_DIR: &str = "src/engine/forces/";
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Every `.rs` file under `src/`, with its path relative to the crate root
+/// and its text up to its test module.
+fn sources() -> Vec<(String, String)> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for entry in std::fs::read_dir(dir).expect("src is readable") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                walk(&path, out);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                out.push(path);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    walk(&root().join("src"), &mut files);
+    files.sort();
+    files
+        .into_iter()
+        .map(|path| {
+            let text = std::fs::read_to_string(&path).expect("source is readable");
+            let code = match text.find("#[cfg(test)]") {
+                Some(k) => text[..k].to_string(),
+                None => text,
+            };
+            let rel = path
+                .strip_prefix(root())
+                .expect("under the root")
+                .to_string_lossy()
+                .replace('\\', "/");
+            (rel, code)
+        })
+        .collect()
+}
+
+/// The top-level module a source file belongs to (`src/engine/sim/mod.rs` →
+/// `engine`, `src/snapshot.rs` → `snapshot`).
+fn module_of(rel: &str) -> String {
+    let inner = rel.strip_prefix("src/").expect("under src");
+    let first = inner.split('/').next().expect("a component");
+    first.trim_end_matches(".rs").to_string()
+}
+
+/// The code of a source without its comments (line comments and doc
+/// comments; the sources have no block comments that matter here).
+fn without_comments(code: &str) -> String {
+    code.lines()
+        .map(|l| match l.find("//") {
+            // Not inside a string literal that holds "//" (URLs in messages).
+            Some(k) if l[..k].matches('"').count() % 2 == 0 => &l[..k],
+            _ => l,
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The lines of a function whose signature is at line `start`: to the line
+/// that closes it at the same indentation.
+fn function_length(lines: &[&str], start: usize, indent: usize) -> usize {
+    let close = format!("{}}}", " ".repeat(indent));
+    lines[start..]
+        .iter()
+        .position(|l| l.trim_end() == close)
+        .map_or(lines.len() - start, |k| k + 1)
+}
+
+/// Every function of the crate: (length, file, name, line).
+fn functions() -> Vec<(usize, String, String, usize)> {
+    let mut out = Vec::new();
+    for (rel, code) in sources() {
+        let lines: Vec<&str> = code.lines().collect();
+        for (k, line) in lines.iter().enumerate() {
+            let trimmed = line.trim_start();
+            let indent = line.len() - trimmed.len();
+            let signature = ["pub(crate) ", "pub(super) ", "pub ", "const ", "unsafe "]
+                .iter()
+                .fold(trimmed, |t, prefix| t.strip_prefix(prefix).unwrap_or(t));
+            let Some(rest) = signature.strip_prefix("fn ") else {
+                continue;
+            };
+            if line.trim_end().ends_with(';') {
+                continue; // a trait's declaration
+            }
+            let name: String = rest
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            out.push((function_length(&lines, k, indent), rel.clone(), name, k + 1));
+        }
+    }
+    out.sort_by_key(|f| std::cmp::Reverse(f.0));
+    out
+}
+
+#[test]
+fn no_function_outside_the_pair_kernel_is_over_120_lines() {
+    let all = functions();
+    assert!(all.len() > 500, "the scan found {} functions", all.len());
+    let long: Vec<String> = all
+        .iter()
+        .filter(|(n, file, _, _)| *n > MAX_FUNCTION_LINES && !file.starts_with(KERNEL_DIR))
+        .map(|(n, file, name, line)| format!("{file}:{line} {name}: {n} lines"))
+        .collect();
+    assert!(
+        long.is_empty(),
+        "functions over {MAX_FUNCTION_LINES} lines (ARCHITECTURE.md, \"Invariants\"): split them\n{}",
+        long.join("\n")
+    );
+}
+
+#[test]
+fn the_length_scan_measures_functions() {
+    // The scan itself: a function of known length is measured as such.
+    let code = "fn a() {\n    x();\n}\n\nimpl B {\n    pub fn c(&self) {\n        if y {\n        }\n    }\n}\n";
+    let lines: Vec<&str> = code.lines().collect();
+    assert_eq!(function_length(&lines, 0, 0), 3);
+    assert_eq!(function_length(&lines, 5, 4), 4);
+}
+
+/// The dependency lines of ARCHITECTURE.md: `module → a, b, c   (comment)`.
+fn allowed_dependencies() -> BTreeMap<String, BTreeSet<String>> {
+    let text = std::fs::read_to_string(root().join("ARCHITECTURE.md")).expect("ARCHITECTURE.md");
+    let start = text
+        .find("dependencies point one way")
+        .expect("ARCHITECTURE.md states the dependency rule");
+    let block = &text[start..];
+    let block = &block[block.find("```").expect("a code block") + 3..];
+    let block = &block[..block.find("```").expect("its end")];
+    let mut out = BTreeMap::new();
+    for line in block.lines().filter(|l| l.contains('→')) {
+        let (from, to) = line.split_once('→').expect("an arrow");
+        let to = to.split('(').next().expect("targets");
+        let targets = to
+            .split(',')
+            .map(|t| t.trim().split("::").next().expect("a name").to_string())
+            .filter(|t| !t.is_empty() && t != "nothing else in the crate")
+            .collect();
+        out.insert(from.trim().to_string(), targets);
+    }
+    out
+}
+
+#[test]
+fn dependencies_point_the_way_architecture_md_says() {
+    let allowed = allowed_dependencies();
+    assert!(
+        allowed.contains_key("engine") && allowed.contains_key("cli"),
+        "{allowed:?}"
+    );
+    let modules: BTreeSet<String> = sources()
+        .iter()
+        .map(|(rel, _)| module_of(rel))
+        .filter(|m| m != "lib" && m != "main")
+        .collect();
+    let mut wrong = Vec::new();
+    for (rel, code) in sources() {
+        let from = module_of(&rel);
+        if from == "lib" || from == "main" {
+            continue;
+        }
+        let code = without_comments(&code);
+        for to in &modules {
+            if *to == from || !code.contains(&format!("crate::{to}")) {
+                continue;
+            }
+            // A module absent from the list may depend on nothing (a leaf).
+            let ok = allowed.get(&from).is_some_and(|set| set.contains(to));
+            if !ok {
+                wrong.push(format!("{rel}: {from} → {to}"));
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "dependencies that ARCHITECTURE.md does not allow (fix the code or the line, truthfully):\n{}",
+        wrong.join("\n")
+    );
+}
+
+/// Files (relative paths) whose code contains any of `needles`.
+fn files_containing(needles: &[&str]) -> BTreeSet<String> {
+    sources()
+        .into_iter()
+        .filter(|(_, code)| {
+            let code = without_comments(code);
+            needles.iter().any(|n| code.contains(n))
+        })
+        .map(|(rel, _)| rel)
+        .collect()
+}
+
+fn assert_only_in(what: &str, found: BTreeSet<String>, allowed: &[&str]) {
+    let outside: Vec<&String> = found
+        .iter()
+        .filter(|f| !allowed.iter().any(|a| f.starts_with(a)))
+        .collect();
+    assert!(
+        outside.is_empty(),
+        "{what} outside {allowed:?} (ARCHITECTURE.md): {outside:?}"
+    );
+    assert!(
+        !found.is_empty(),
+        "the scan for {what} found nothing at all"
+    );
+}
+
+#[test]
+fn only_the_store_speaks_sql() {
+    assert_only_in("rusqlite", files_containing(&["rusqlite"]), &["src/store/"]);
+}
+
+#[test]
+fn only_the_cli_and_the_reporter_write_to_the_terminal() {
+    assert_only_in(
+        "printing",
+        files_containing(&[
+            "println!",
+            "print!(",
+            "io::stdout(",
+            "io::stderr(",
+            "outln!",
+            "errln!",
+        ]),
+        &["src/cli/", "src/main.rs", "src/runner/report.rs"],
+    );
+}
+
+#[test]
+fn only_the_runner_spawns_threads() {
+    assert_only_in(
+        "threads",
+        files_containing(&["thread::spawn", "thread::scope", "rayon::", "crossbeam"]),
+        &["src/runner/"],
+    );
+}
+
+#[test]
+fn only_slurm_runs_commands() {
+    assert_only_in(
+        "std::process::Command",
+        files_containing(&["Command::new("]),
+        &["src/slurm/"],
+    );
+}
+
+#[test]
+fn the_engine_touches_no_io_clock_threads_environment_or_sql() {
+    let found: Vec<String> = sources()
+        .into_iter()
+        .filter(|(rel, _)| rel.starts_with("src/engine/"))
+        .flat_map(|(rel, code)| {
+            let code = without_comments(&code);
+            [
+                "std::fs",
+                "std::io",
+                "std::net",
+                "std::thread",
+                "std::time",
+                "std::env",
+                "std::process",
+                "rusqlite",
+                "rayon",
+                "clap",
+            ]
+            .iter()
+            .filter(|n| code.contains(*n))
+            .map(|n| format!("{rel}: {n}"))
+            .collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(found.is_empty(), "the engine reaches out: {found:?}");
+}
