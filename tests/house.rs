@@ -264,6 +264,20 @@ fn only_slurm_runs_commands() {
 }
 
 #[test]
+fn unsafe_code_is_only_in_the_lanes_the_kernel_and_the_cpu_clock() {
+    assert_only_in(
+        "unsafe",
+        files_containing(&["unsafe "]),
+        &[
+            "src/engine/lanes.rs",
+            "src/engine/forces/",
+            "src/engine/integrate.rs",
+            "src/runner/worker.rs",
+        ],
+    );
+}
+
+#[test]
 fn the_engine_touches_no_io_clock_threads_environment_or_sql() {
     let found: Vec<String> = sources()
         .into_iter()

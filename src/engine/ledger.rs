@@ -1,7 +1,7 @@
 //! The energy ledger of a job: the work the compression does on the
 //! particles, the energy they hold, and what each dissipative law took.
 //!
-//! With peculiar velocities and the affine rescale of positions (sim.rs),
+//! With peculiar velocities and the affine rescale of positions (sim/mod.rs),
 //! the rescale by L'/L changes only the separations, and the work it does is
 //! (1 − L'/L) Σ_pairs F·r = −p_c dA/2 per step (the contact virial; the
 //! kinetic stress does no work on peculiar velocities). The dashpots see the
