@@ -234,11 +234,7 @@ fn snapshot_record(sim: &Simulation, label: &str) -> SnapshotRecord {
     SnapshotRecord {
         meta: SnapshotMeta {
             step,
-            phase: if sim.is_done() {
-                "done".into()
-            } else {
-                sim.phase().name().into()
-            },
+            phase: sim.phase().name().into(),
             label: label.to_string(),
             density: sim.density(),
             time_ns: step as f64 * sim.dt() * sim.units().time_ns(),
