@@ -446,3 +446,65 @@ pub fn draw_all_with(
         .collect();
     results.into_iter().collect()
 }
+
+// ---- In memory (issue 19, `sweep report`): the same figures as SVG strings,
+// ---- for pages that inline them. Nothing above depends on this block.
+
+/// Build a figure and render it as an SVG document in memory; a panic while
+/// drawing is an error naming the figure.
+fn svg_guarded(
+    name: &'static str,
+    size: (u32, u32),
+    build: impl FnOnce() -> Figure,
+) -> Result<String, PlotError> {
+    ensure_font()?;
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+            render::draw_figure(&root, &build())?;
+            root.present()?;
+        }
+        Ok::<String, render::DrawError>(svg)
+    }));
+    let message = match result {
+        Ok(Ok(svg)) => return Ok(svg),
+        Ok(Err(e)) => e.0,
+        Err(panic) => format!("panic: {}", crate::panic_message(&*panic)),
+    };
+    Err(PlotError::Draw {
+        path: PathBuf::from(format!("{name}.svg (in memory)")),
+        figure: name,
+        message,
+    })
+}
+
+/// Figure `index` (0-based, of [`FIGURES`]) as an SVG document in memory:
+/// what [`figure_file`] writes as `<name>.svg`.
+pub fn figure_svg(
+    index: usize,
+    report: &AnalysisReport,
+    data: &CampaignData,
+    options: &PlotOptions,
+) -> Result<String, PlotError> {
+    let ctx = Context {
+        report,
+        data,
+        options,
+    };
+    svg_guarded(FIGURES[index], options.size, || match index {
+        0 => pressure_time::figure(&ctx),
+        1 => densification::figure(&ctx),
+        2 => delta_p::figure(&ctx),
+        3 => dynamic::figure(&ctx),
+        4 => relaxation::figure(&ctx),
+        _ => coordination::figure(&ctx),
+    })
+}
+
+/// The cost/error figure of [`pareto`] as an SVG document in memory.
+pub fn pareto_svg(report: &CompareReport, observable: Observable) -> Result<String, PlotError> {
+    svg_guarded("pareto", PlotOptions::default().size, || {
+        pareto::figure(report, observable)
+    })
+}

@@ -462,6 +462,23 @@ pub fn render_gif(
     Ok(())
 }
 
+// ---- In memory (issue 19, `sweep report`): a picture as an SVG string.
+
+/// A snapshot as an SVG document in memory: what [`render_svg`] writes.
+pub fn svg_string(s: &Snapshot, options: &PictureOptions) -> Result<String, PlotError> {
+    ensure_font()?;
+    let frame = Frame::of(options.size_px);
+    let in_memory = Path::new("packing.svg (in memory)");
+    let mut svg = String::new();
+    {
+        let root =
+            SVGBackend::with_string(&mut svg, (frame.width, frame.height)).into_drawing_area();
+        draw(&root, &frame, s, options, None).map_err(|e| draw_error(in_memory, e))?;
+        root.present().map_err(|e| draw_error(in_memory, e))?;
+    }
+    Ok(svg)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
