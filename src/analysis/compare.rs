@@ -543,6 +543,37 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
         .collect()
 }
 
+/// The relaxation times a variant's analysis gives the comparison, per rate
+/// (τ₁, SE, τ₂, SE in ns; the bootstrap's SE where there is one, else the
+/// fit's): only two-exponential fits whose amplitudes are both above twice
+/// their error, so that the two stages' time scales mean something. (The
+/// rule of `sweep compare`, for `sweep report`'s comparison computed anew.)
+pub fn significant_relaxation_times(report: &super::AnalysisReport) -> Vec<(String, [f64; 4])> {
+    let se = |boot: f64, fit: f64| if boot.is_finite() { boot } else { fit };
+    report
+        .relaxation_fits
+        .iter()
+        .filter(|f| {
+            let (b, x) = (f.bootstrap_err, &f.fit);
+            x.model == super::relaxation::RelaxationModel::TwoExponentials
+                && x.p1.abs() > 2.0 * se(b[1], x.p1_err)
+                && x.p2.abs() > 2.0 * se(b[3], x.p2_err)
+        })
+        .map(|f| {
+            let b = f.bootstrap_err;
+            (
+                f.rate.clone(),
+                [
+                    f.fit.tau1_ns,
+                    se(b[2], f.fit.tau1_err),
+                    f.fit.tau2_ns,
+                    se(b[4], f.fit.tau2_err),
+                ],
+            )
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

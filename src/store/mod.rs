@@ -14,6 +14,7 @@ use rusqlite_migration::{Migrations, M};
 pub mod analysis;
 pub mod compare;
 pub mod lookup;
+pub mod report;
 pub mod shards;
 pub mod snapshots;
 
