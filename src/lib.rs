@@ -8,6 +8,7 @@ pub mod cli;
 pub mod engine;
 pub mod plot;
 pub mod provenance;
+pub mod report;
 pub mod runner;
 pub mod slurm;
 pub mod snapshot;

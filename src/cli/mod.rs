@@ -36,6 +36,7 @@ pub mod campaign;
 pub mod compare;
 pub mod plot;
 pub mod query;
+pub mod report;
 pub mod simulate;
 pub mod slurm;
 pub mod snapshot;
@@ -83,6 +84,9 @@ pub enum Command {
     /// Compare every variant of a campaign with a reference variant: the
     /// difference of each observable, an equivalence verdict, and the cost.
     Compare(compare::CompareArgs),
+    /// One self-contained HTML page of a campaign: provenance, progress,
+    /// the analysis tables, comparisons, figures and notes (read-only).
+    Report(report::ReportArgs),
     /// Write a job's initial structure (LAMMPS data file or CSV).
     Structure(structure::StructureArgs),
     /// Export a job's state at its last checkpoint (its final state once
@@ -112,6 +116,7 @@ pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Analyze(args) => ok(analyze::run(&args)),
         Command::Plot(args) => ok(plot::run(&args)),
         Command::Compare(args) => ok(compare::run(&args)),
+        Command::Report(args) => ok(report::run(&args)),
         Command::Structure(args) => ok(structure::run(&args)),
         Command::Snapshot(args) => ok(snapshot::run(&args)),
     }
