@@ -243,6 +243,8 @@ impl Store {
         Ok(Some(Dated { created_at, value }))
     }
 
+    /// The comparisons, rate by rate (fastest first), variant by variant
+    /// (spec order), observable by name (the table keeps no order of its own).
     fn comparison_rows(&self, campaign_id: i64) -> Result<Vec<Comparison>> {
         let mut st = self
             .conn
@@ -251,7 +253,11 @@ impl Store {
                         variant_mean, variant_sem, difference, difference_se, dof, z, relative_difference,
                         ci90_low, ci90_high, tolerance, tolerance_rule, p_value, p_holm, verdict, test,
                         seeds_needed, paired_r
-                 FROM comparisons WHERE campaign_id = ?1 ORDER BY rowid",
+                 FROM comparisons c WHERE campaign_id = ?1
+                 ORDER BY (SELECT MIN(strain_per_step) FROM jobs j JOIN campaign_jobs cj ON cj.job_id = j.id
+                           WHERE cj.campaign_id = c.campaign_id AND cj.rate = c.rate) DESC,
+                          (SELECT position FROM variants v WHERE v.campaign_id = c.campaign_id AND v.variant = c.variant),
+                          observable",
             )
             .map_err(|e| self.sql(e))?;
         let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
@@ -319,7 +325,10 @@ impl Store {
             .prepare(
                 "SELECT variant, rate, jobs, cpu_seconds_per_job, cpu_seconds_sem, wall_seconds_per_job,
                         particle_steps_per_job, ns_per_particle_step, speedup
-                 FROM variant_costs WHERE campaign_id = ?1 ORDER BY rowid",
+                 FROM variant_costs c WHERE campaign_id = ?1
+                 ORDER BY (SELECT position FROM variants v WHERE v.campaign_id = c.campaign_id AND v.variant = c.variant),
+                          (SELECT MIN(strain_per_step) FROM jobs j JOIN campaign_jobs cj ON cj.job_id = j.id
+                           WHERE cj.campaign_id = c.campaign_id AND cj.rate = c.rate) DESC",
             )
             .map_err(|e| self.sql(e))?;
         let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
