@@ -121,10 +121,12 @@ impl Html {
 
     /// A table with a caption, a header row (none if `header` is empty) and rows of cells.
     pub fn table(&mut self, class: &str, caption: &str, header: &[&str], rows: Vec<Vec<Cell>>) {
-        let _ = write!(self.out, "<table class=\"{}\">", escape(class));
+        // The title above the table rather than a <caption>, which would
+        // wrap to a narrow table's width.
         if !caption.is_empty() {
-            self.element("caption", "", caption);
+            self.element("p", "class=\"table-title\"", caption);
         }
+        let _ = write!(self.out, "<table class=\"{}\">", escape(class));
         if !header.is_empty() {
             self.open("thead", "");
             self.open("tr", "");

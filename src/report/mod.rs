@@ -149,7 +149,8 @@ h1 { font-size: 1.6em; margin-bottom: 0.2em; }
 h2 { border-bottom: 2px solid #1f77b4; padding-bottom: 0.1em; margin-top: 2em; }
 h3 { margin-top: 1.4em; }
 table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
-caption { text-align: left; font-weight: bold; padding: 0.3em 0; }
+.table-title { font-weight: bold; margin: 1em 0 0.2em; break-after: avoid; page-break-after: avoid; }
+table { margin-top: 0; }
 th, td { border: 1px solid #bbb; padding: 0.2em 0.5em; vertical-align: top; }
 th { background: #eef3f8; text-align: left; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
