@@ -108,11 +108,6 @@ fn rate_law(h: &mut Html, l: &RateLaw) {
     } else {
         ""
     };
-    let criterion = if l.criterion.is_empty() {
-        "AICc"
-    } else {
-        &l.criterion
-    };
     let rows = vec![
         vec![
             Cell::text("β"),
@@ -158,6 +153,12 @@ fn rate_law(h: &mut Html, l: &RateLaw) {
         &["parameter", "value"],
         rows,
     );
+    coefficients(h, l);
+    log_law(h, l);
+    dynamic(h, l);
+}
+
+fn coefficients(h: &mut Html, l: &RateLaw) {
     let coefficients = l
         .coefficients
         .iter()
@@ -175,6 +176,16 @@ fn rate_law(h: &mut Html, l: &RateLaw) {
         &["rate", "v (1/s)", "c_v (MPa)"],
         coefficients,
     );
+}
+
+/// The power law against the logarithmic law.
+fn log_law(h: &mut Html, l: &RateLaw) {
+    let law = &l.law;
+    let criterion = if l.criterion.is_empty() {
+        "AICc"
+    } else {
+        &l.criterion
+    };
     let goodness = |g: &crate::analysis::ratelaw::Goodness| {
         if g.aicc.is_finite() {
             Cell::number(format!("AICc = {:.2}", g.aicc), g.aicc)
@@ -205,7 +216,6 @@ fn rate_law(h: &mut Html, l: &RateLaw) {
         &["law", "χ²", "criterion", "K (MPa)"],
         comparison,
     );
-    dynamic(h, l);
 }
 
 fn dynamic(h: &mut Html, l: &RateLaw) {

@@ -87,7 +87,13 @@ fn part(h: &mut Html, c: &ComparisonPart) {
         ],
         rows,
     );
-    let costs = r
+    costs(h, c);
+    pareto(h, c);
+}
+
+fn costs(h: &mut Html, c: &ComparisonPart) {
+    let costs = c
+        .report
         .costs
         .iter()
         .map(|x| {
@@ -119,6 +125,9 @@ fn part(h: &mut Html, c: &ComparisonPart) {
         ],
         costs,
     );
+}
+
+fn pareto(h: &mut Html, c: &ComparisonPart) {
     match &c.pareto {
         Ok(svg) => h.svg_figure(
             "pareto",
