@@ -2,12 +2,12 @@
 //! `sweep analyze` prints them, durations, counts of particle-steps.
 
 /// Decimals for a value whose uncertainty (or, without one, magnitude) is
-/// `scale`: two significant digits of it.
+/// `scale`: three significant digits of it, as `sweep analyze` prints them.
 fn decimals(scale: f64) -> usize {
     if !scale.is_finite() || scale == 0.0 {
         3
     } else {
-        (1 - scale.abs().log10().floor() as i32).clamp(0, 8) as usize
+        (2 - scale.abs().log10().floor() as i32).clamp(0, 8) as usize
     }
 }
 
@@ -61,7 +61,7 @@ mod tests {
 
     #[test]
     fn values_carry_the_digits_of_their_errors() {
-        assert_eq!(pm(12.3456, 0.21, 0.35), "12.35 ± 0.21 [0.35]");
+        assert_eq!(pm(12.3456, 0.21, 0.35), "12.346 ± 0.210 [0.350]");
         assert_eq!(pm(12.3456, f64::NAN, f64::NAN), "12.3");
         assert_eq!(pm(f64::NAN, 1.0, 1.0), "–");
         assert_eq!(num(1234.5678), "1235");
