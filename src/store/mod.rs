@@ -15,6 +15,7 @@ pub mod analysis;
 pub mod compare;
 pub mod lookup;
 pub mod query;
+pub mod report;
 pub mod shards;
 pub mod snapshots;
 
