@@ -654,8 +654,8 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
 /// The relaxation times a variant's analysis gives the comparison, per rate
 /// (τ₁, SE, τ₂, SE in ns; the bootstrap's SE where there is one, else the
 /// fit's): only two-exponential fits whose amplitudes are both above twice
-/// their error, so that the two stages' time scales mean something. (The
-/// rule of `sweep compare`, for `sweep report`'s comparison computed anew.)
+/// their error, so that the two stages' time scales mean something (the
+/// rule of `sweep compare` and of `sweep report`'s comparison computed anew).
 pub fn significant_relaxation_times(report: &super::AnalysisReport) -> Vec<(String, [f64; 4])> {
     let se = |boot: f64, fit: f64| if boot.is_finite() { boot } else { fit };
     report

@@ -10,8 +10,7 @@ use clap::Args;
 use super::analyze::{select, variant_name, Format, Selection};
 use crate::analysis::compare::{self, CompareReport, Comparison, VariantData, Verdict};
 use crate::analysis::observables::Observable;
-use crate::analysis::relaxation::RelaxationModel;
-use crate::analysis::{self, AnalysisOptions, AnalysisReport};
+use crate::analysis::{self, AnalysisOptions};
 use crate::plot;
 use crate::sweep::spec::tolerance_of;
 
@@ -114,7 +113,9 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         .map(|(v, data)| VariantData {
             label: v.label.clone(),
             data: data.clone(),
-            relaxation_times: relaxation_times(&analysis::analyze(data, &options)),
+            relaxation_times: analysis::compare::significant_relaxation_times(&analysis::analyze(
+                data, &options,
+            )),
         })
         .collect();
     let spec_defaults = &stored.spec.compare;
@@ -194,34 +195,6 @@ fn reference(args: &CompareArgs, selection: &Selection) -> anyhow::Result<(usize
         stored.name,
         labels.join(", ")
     );
-}
-
-/// τ₁ and τ₂ with their standard errors (bootstrap where there is one), per
-/// rate, where the relaxation's fit has two exponentials whose amplitudes
-/// are both at least twice their error: two stages whose time scales mean
-/// something.
-fn relaxation_times(report: &AnalysisReport) -> Vec<(String, [f64; 4])> {
-    let se = |boot: f64, fit: f64| if boot.is_finite() { boot } else { fit };
-    let significant = |f: &crate::analysis::RelaxationResult| {
-        let (b, x) = (f.bootstrap_err, &f.fit);
-        x.p1.abs() > 2.0 * se(b[1], x.p1_err) && x.p2.abs() > 2.0 * se(b[3], x.p2_err)
-    };
-    report
-        .relaxation_fits
-        .iter()
-        .filter(|f| f.fit.model == RelaxationModel::TwoExponentials && significant(f))
-        .map(|f| {
-            (
-                f.rate.clone(),
-                [
-                    f.fit.tau1_ns,
-                    se(f.bootstrap_err[2], f.fit.tau1_err),
-                    f.fit.tau2_ns,
-                    se(f.bootstrap_err[4], f.fit.tau2_err),
-                ],
-            )
-        })
-        .collect()
 }
 
 /// The report's notes on what is not compared: variants without a finished

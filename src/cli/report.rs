@@ -108,6 +108,13 @@ fn build(store: &Store, db: &Path, campaign_id: i64) -> anyhow::Result<String> {
         invocations: &invocations,
         variant_labels: stored.variants.iter().map(|v| v.label.clone()).collect(),
         rate_names: stored.spec.rates.iter().map(|r| r.name.clone()).collect(),
+        adaptive_rates: stored
+            .spec
+            .rates
+            .iter()
+            .filter(|r| r.seeds.adaptive().is_some())
+            .map(|r| r.name.clone())
+            .collect(),
         jobs: &jobs,
         writer: crate::runner::lock::CampaignLock::holder(db),
         analyses: variants.into_iter().map(|(_, _, a)| a).collect(),

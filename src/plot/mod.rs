@@ -381,20 +381,22 @@ pub fn figure_file(
         data,
         options,
     };
-    write_guarded(
-        out_dir,
-        FIGURES[index],
-        format,
-        options.size,
-        || match index {
-            0 => pressure_time::figure(&ctx),
-            1 => densification::figure(&ctx),
-            2 => delta_p::figure(&ctx),
-            3 => dynamic::figure(&ctx),
-            4 => relaxation::figure(&ctx),
-            _ => coordination::figure(&ctx),
-        },
-    )
+    write_guarded(out_dir, FIGURES[index], format, options.size, || {
+        describe(index, &ctx)
+    })
+}
+
+/// The model of figure `index` (0-based, of [`FIGURES`]): what it shows,
+/// before any backend draws it.
+fn describe(index: usize, ctx: &Context) -> Figure {
+    match index {
+        0 => pressure_time::figure(ctx),
+        1 => densification::figure(ctx),
+        2 => delta_p::figure(ctx),
+        3 => dynamic::figure(ctx),
+        4 => relaxation::figure(ctx),
+        _ => coordination::figure(ctx),
+    }
 }
 
 /// The cost/error figure of a comparison on one observable, with its Pareto
@@ -492,14 +494,7 @@ pub fn figure_svg(
         data,
         options,
     };
-    svg_guarded(FIGURES[index], options.size, || match index {
-        0 => pressure_time::figure(&ctx),
-        1 => densification::figure(&ctx),
-        2 => delta_p::figure(&ctx),
-        3 => dynamic::figure(&ctx),
-        4 => relaxation::figure(&ctx),
-        _ => coordination::figure(&ctx),
-    })
+    svg_guarded(FIGURES[index], options.size, || describe(index, &ctx))
 }
 
 /// The cost/error figure of [`pareto`] as an SVG document in memory.

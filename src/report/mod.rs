@@ -113,6 +113,9 @@ pub struct Page<'a> {
     /// The spec's variants and rates, in order (variant '' without axes).
     pub variant_labels: Vec<String>,
     pub rate_names: Vec<String>,
+    /// Rates whose seeds an adaptive rule adds: more jobs may come than
+    /// the database holds (the rule is evaluated by `sweep run`).
+    pub adaptive_rates: Vec<String>,
     pub jobs: &'a [JobRecord],
     /// The pid of a `sweep run` writing to the database now, if any.
     pub writer: Option<String>,
@@ -226,11 +229,21 @@ fn banner(h: &mut Html, page: &Page) {
             ),
         );
     } else {
+        // An adaptive rule may still ask for seeds that are not jobs yet.
+        let adaptive = if page.adaptive_rates.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " Rate(s) {} add seeds by an adaptive rule: if the rule has not stopped, \
+                 running the spec again adds jobs (`sweep status` shows each rule's state).",
+                page.adaptive_rates.join(", ")
+            )
+        };
         h.element(
             "p",
             "id=\"status\" class=\"banner complete\"",
             &format!(
-                "Complete: every one of its {total} jobs has ended ({done} done, {failed} failed)."
+                "Complete: every one of its {total} jobs has ended ({done} done, {failed} failed).{adaptive}"
             ),
         );
     }
