@@ -83,7 +83,7 @@ fn build(store: &Store, db: &Path, campaign_id: i64) -> anyhow::Result<String> {
     let stored = store.stored_campaign(campaign_id)?;
     let record = store.campaign_record(campaign_id)?;
     let invocations = store.invocations_of(&record.name)?;
-    let jobs = store.job_records(campaign_id)?;
+    let jobs = store.jobs(campaign_id)?;
     let mut variants: Vec<(String, Option<CampaignData>, VariantAnalysis)> = Vec::new();
     for v in &stored.variants {
         let data = store.campaign_data(&stored, v)?;
@@ -142,7 +142,7 @@ fn variant_analysis(
     store: &Store,
     stored: &StoredCampaign,
     data: &CampaignData,
-    jobs: &[crate::store::report::JobRecord],
+    jobs: &[crate::store::JobRow],
 ) -> anyhow::Result<VariantAnalysis> {
     let label = data.variant.clone();
     if data.rates.iter().all(|r| r.jobs.is_empty()) {

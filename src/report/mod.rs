@@ -19,7 +19,8 @@ mod provenance;
 
 use crate::analysis::compare::CompareReport;
 use crate::analysis::AnalysisReport;
-use crate::store::report::{CampaignRecord, InvocationRecord, JobRecord};
+use crate::store::report::{CampaignRecord, InvocationRecord};
+use crate::store::JobRow;
 use crate::store::JobStatus;
 use html::Html;
 
@@ -116,7 +117,7 @@ pub struct Page<'a> {
     /// Rates whose seeds an adaptive rule adds: more jobs may come than
     /// the database holds (the rule is evaluated by `sweep run`).
     pub adaptive_rates: Vec<String>,
-    pub jobs: &'a [JobRecord],
+    pub jobs: &'a [JobRow],
     /// The pid of a `sweep run` writing to the database now, if any.
     pub writer: Option<String>,
     pub analyses: Vec<VariantAnalysis>,

@@ -4,7 +4,7 @@
 use super::format::{duration, num};
 use super::html::{Cell, Html};
 use super::{variant_name, Page, SECTIONS};
-use crate::store::report::JobRecord;
+use crate::store::JobRow;
 use crate::store::JobStatus;
 
 /// Counts and costs of a group of jobs.
@@ -22,7 +22,7 @@ struct Tally {
 }
 
 impl Tally {
-    fn of<'a>(jobs: impl Iterator<Item = &'a JobRecord>) -> Tally {
+    fn of<'a>(jobs: impl Iterator<Item = &'a JobRow>) -> Tally {
         let mut t = Tally::default();
         for j in jobs {
             t.jobs += 1;
@@ -34,8 +34,8 @@ impl Tally {
             }
             t.wall_seconds += j.wall_seconds;
             t.cpu_seconds += j.cpu_seconds;
-            t.particle_steps_done += j.particle_steps_done;
-            t.particle_steps_total += j.particle_steps_total;
+            t.particle_steps_done += j.particle_steps_done();
+            t.particle_steps_total += j.particle_steps_total();
         }
         t
     }
@@ -94,7 +94,7 @@ pub fn section(h: &mut Html, page: &Page) {
 }
 
 fn failures(h: &mut Html, page: &Page) {
-    let failed: Vec<&JobRecord> = page
+    let failed: Vec<&JobRow> = page
         .jobs
         .iter()
         .filter(|j| j.status == JobStatus::Failed)

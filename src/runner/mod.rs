@@ -659,6 +659,7 @@ fn known_rows(
                     cost: j.cost,
                     wall_seconds: 0.0,
                     cpu_seconds: 0.0,
+                    particles: j.params.particles,
                 },
             );
         }

@@ -114,6 +114,20 @@ pub struct JobRow {
     pub cost: f64,
     pub wall_seconds: f64,
     pub cpu_seconds: f64,
+    /// N, the particles of the job.
+    pub particles: usize,
+}
+
+impl JobRow {
+    /// Steps done (at the last checkpoint) times N.
+    pub fn particle_steps_done(&self) -> f64 {
+        self.steps as f64 * self.particles as f64
+    }
+
+    /// The whole job's steps times N.
+    pub fn particle_steps_total(&self) -> f64 {
+        self.total_steps as f64 * self.particles as f64
+    }
 }
 
 /// A current campaign: id, name, spec path.
@@ -351,7 +365,7 @@ impl Store {
             .conn
             .prepare_cached(
                 "SELECT j.id, cj.variant, cj.rate, j.seed, j.status, j.attempts, j.error, j.steps, j.total_steps, j.cost,
-                        j.wall_seconds, j.cpu_seconds
+                        j.wall_seconds, j.cpu_seconds, j.particles
                  FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
                  LEFT JOIN variants v ON v.campaign_id = cj.campaign_id AND v.variant = cj.variant
                  WHERE cj.campaign_id = ?1 ORDER BY v.position, cj.rate, j.seed",
@@ -372,6 +386,7 @@ impl Store {
                     cost: r.get(9)?,
                     wall_seconds: r.get(10)?,
                     cpu_seconds: r.get(11)?,
+                    particles: r.get::<_, i64>(12)? as usize,
                 })
             })
             .map_err(|e| self.sql(e))?;

@@ -6,7 +6,7 @@
 use rusqlite::{params, OptionalExtension};
 
 use super::snapshots::SnapshotMeta;
-use super::{JobStatus, Result, Store, StoreError};
+use super::{Result, Store, StoreError};
 use crate::analysis::compare::{CompareReport, Comparison, Stat, VariantCost, Verdict};
 use crate::analysis::observables::Observable;
 use crate::analysis::AnalysisReport;
@@ -41,25 +41,6 @@ pub struct InvocationRecord {
     pub host: String,
     pub pool: i64,
     pub pid: i64,
-}
-
-/// A job of the campaign, with what it cost so far.
-#[derive(Clone, Debug, PartialEq)]
-pub struct JobRecord {
-    pub id: String,
-    pub variant: String,
-    pub rate: String,
-    pub seed: u64,
-    pub status: JobStatus,
-    pub attempts: u32,
-    pub error: Option<String>,
-    pub wall_seconds: f64,
-    pub cpu_seconds: f64,
-    /// Steps done (at the last checkpoint) times N, and the whole job's.
-    pub particle_steps_done: f64,
-    pub particle_steps_total: f64,
-    pub host: Option<String>,
-    pub finished_at: Option<String>,
 }
 
 /// A recorded snapshot of one of the campaign's jobs.
@@ -131,42 +112,6 @@ impl Store {
                     host: r.get(5)?,
                     pool: r.get(6)?,
                     pid: r.get(7)?,
-                })
-            })
-            .map_err(|e| self.sql(e))?;
-        rows.collect::<std::result::Result<_, _>>()
-            .map_err(|e| self.sql(e))
-    }
-
-    /// Every job of a campaign revision, by variant position, rate and seed.
-    pub fn job_records(&self, campaign_id: i64) -> Result<Vec<JobRecord>> {
-        let mut st = self
-            .conn
-            .prepare(
-                "SELECT j.id, cj.variant, cj.rate, j.seed, j.status, j.attempts, j.error, j.wall_seconds,
-                        j.cpu_seconds, CAST(j.steps AS REAL) * j.particles,
-                        CAST(j.total_steps AS REAL) * j.particles, j.host, j.finished_at
-                 FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
-                 LEFT JOIN variants v ON v.campaign_id = cj.campaign_id AND v.variant = cj.variant
-                 WHERE cj.campaign_id = ?1 ORDER BY v.position, cj.rate, j.seed",
-            )
-            .map_err(|e| self.sql(e))?;
-        let rows = st
-            .query_map([campaign_id], |r| {
-                Ok(JobRecord {
-                    id: r.get(0)?,
-                    variant: r.get(1)?,
-                    rate: r.get(2)?,
-                    seed: r.get::<_, i64>(3)? as u64,
-                    status: r.get(4)?,
-                    attempts: r.get(5)?,
-                    error: r.get(6)?,
-                    wall_seconds: r.get(7)?,
-                    cpu_seconds: r.get(8)?,
-                    particle_steps_done: r.get(9)?,
-                    particle_steps_total: r.get(10)?,
-                    host: r.get(11)?,
-                    finished_at: r.get(12)?,
                 })
             })
             .map_err(|e| self.sql(e))?;
