@@ -46,17 +46,7 @@ const GOLDEN: [(&str, &str); 7] = [
 
 fn job(set: &str) -> JobParams {
     let mut job = short_job(100, 1);
-    let laws = &mut job.model.laws;
-    match set {
-        "all laws" => {}
-        "no elastic" => laws.elastic.enabled = false,
-        "no viscous" => laws.viscous.enabled = false,
-        "no friction" => laws.friction.enabled = false,
-        "no hamaker" => laws.hamaker.enabled = false,
-        "no bonds" => laws.bonds.enabled = false,
-        "plain Hertz" => laws.elastic.c_h = 0.0,
-        other => panic!("unknown law set {other}"),
-    }
+    common::apply_law_set(&mut job.model, set);
     job
 }
 

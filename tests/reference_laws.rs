@@ -31,6 +31,9 @@
 //! The regimes are aimed far from every threshold (a factor 1.5 from the Coulomb limit and
 //! from σ_b, 0.003 d from contact), so that rounding cannot flip a decision.
 
+mod common;
+
+use common::LAW_SETS;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use sweep::engine::contact::bond::state;
@@ -336,33 +339,13 @@ fn pairs(seed: u64) -> (Vec<(Aim, Pair)>, Vec<Pair>) {
 
 fn model(set: &str) -> ModelParams {
     let mut m = JobParams::study(1e-6, 1).model;
-    let laws = &mut m.laws;
-    match set {
-        "all laws" => {}
-        "no elastic" => laws.elastic.enabled = false,
-        "no viscous" => laws.viscous.enabled = false,
-        "no friction" => laws.friction.enabled = false,
-        "no hamaker" => laws.hamaker.enabled = false,
-        "no bonds" => laws.bonds.enabled = false,
-        "plain Hertz" => laws.elastic.c_h = 0.0,
-        other => panic!("unknown law set {other}"),
-    }
+    common::apply_law_set(&mut m, set);
     m
 }
 
 fn coefficients(set: &str) -> Coefficients {
     Coefficients::new(&model(set))
 }
-
-const LAW_SETS: [&str; 7] = [
-    "all laws",
-    "no elastic",
-    "no viscous",
-    "no friction",
-    "no hamaker",
-    "no bonds",
-    "plain Hertz",
-];
 
 /// The kinds of evaluation: (name, history dt, strain rate, bonds form).
 const STEPS: [(&str, f64, f64, bool); 3] = [

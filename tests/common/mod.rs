@@ -5,7 +5,7 @@
 pub mod cli;
 pub mod lattice;
 
-use sweep::engine::{JobParams, Sample, Simulation};
+use sweep::engine::{JobParams, ModelParams, Sample, Simulation};
 
 /// A short job of `particles` particles: 0.2 ns of pre-relaxation, compression
 /// 0.5 → 0.8 at ε = 1e−4 per step (≈ 2,300 steps), 0.2 ns of post-relaxation.
@@ -33,4 +33,31 @@ pub fn run_to_end(job: &JobParams) -> (Vec<Sample>, String) {
 /// Bitwise equality of two sample lists (f64 compared by bits).
 pub fn same_samples(a: &[Sample], b: &[Sample]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.csv_row() == y.csv_row())
+}
+
+/// The law sets the golden test pins and the reference test compares: every
+/// law, each law off, and plain Hertz (c_H = 0).
+pub const LAW_SETS: [&str; 7] = [
+    "all laws",
+    "no elastic",
+    "no viscous",
+    "no friction",
+    "no hamaker",
+    "no bonds",
+    "plain Hertz",
+];
+
+/// Switch `model`'s laws to the named set of [`LAW_SETS`].
+pub fn apply_law_set(model: &mut ModelParams, set: &str) {
+    let laws = &mut model.laws;
+    match set {
+        "all laws" => {}
+        "no elastic" => laws.elastic.enabled = false,
+        "no viscous" => laws.viscous.enabled = false,
+        "no friction" => laws.friction.enabled = false,
+        "no hamaker" => laws.hamaker.enabled = false,
+        "no bonds" => laws.bonds.enabled = false,
+        "plain Hertz" => laws.elastic.c_h = 0.0,
+        other => panic!("unknown law set {other}"),
+    }
 }
