@@ -1,21 +1,27 @@
-//! Criterion benchmarks of the engine: time per step of N = 1000 particles.
+//! Criterion benchmarks of the engine: time per step of N = 1000 particles,
+//! on every backend of the kernel this CPU runs (`<backend>` is portable,
+//! avx2, avx512 or neon), so that the backends are compared in one run.
 //!
-//! - `step/{full,elastic+friction}/{0.5,0.9}`: the two reference scenes at
-//!   the initial density and at high density;
-//! - `laws/…`: the pair kernel alone (one force evaluation, no motion) on one
-//!   packing at density 0.9 for elastic alone, elastic plus each other law in
-//!   turn, and the full model, so that each law's cost is a difference;
+//! - `step/<backend>/{full,elastic+friction}/{0.5,0.9}`: the two reference
+//!   scenes at the initial density and at high density;
+//! - `laws/<backend>/…`: the pair kernel alone (one force evaluation, no
+//!   motion) on one packing at density 0.9 for elastic alone, elastic plus
+//!   each other law in turn, and the full model, so that each law's cost is a
+//!   difference;
 //! - `off/…`: the kernel with a law switched on with a zero coefficient (it
-//!   computes, with no effect) against the same law switched off (compiled out);
-//! - `kernel/…`: the full model's kernel on the portable lanes and on AVX-512;
-//! - `v1/…`: the v1 job's own state after 20,000 steps of post-relaxation
-//!   (density 0.95, where a v1 job spends three quarters of its steps): a
-//!   whole step, the kernel, and the kernel without its far pairs (the
-//!   difference is what the far pairs' attraction costs);
-//! - `cpu/…` (x86-64 with AVX-512): what this CPU gives, for a roofline: the
-//!   clock (a chain of dependent integer multiplies, 3 cycles each, so that
-//!   GHz = 3 / ns) and the throughput of the eight-lane square root, division
-//!   and fused multiply-add the kernel is built of.
+//!   computes, with no effect) against the same law switched off (compiled
+//!   out), on the fastest backend;
+//! - `kernel/<backend>`: the full model's kernel;
+//! - `v1/<backend>/…`: the v1 job's own state after 20,000 steps of
+//!   post-relaxation (density 0.95, where a v1 job spends three quarters of
+//!   its steps): a whole step, the kernel, and the kernel without its far
+//!   pairs (the difference is what the far pairs' attraction costs);
+//! - `cpu/…` (x86-64): what this CPU gives, for a roofline: the clock (a
+//!   chain of dependent integer multiplies, 3 cycles each, so that GHz = 3 /
+//!   ns) and the throughput of the square root, division and fused
+//!   multiply-add the kernel is built of, on the 512-bit registers of the
+//!   AVX-512 backend and the 256-bit ones of the AVX2 backend (which needs two
+//!   for eight lanes).
 //!
 //! Throughput is reported in particle-steps: ns per particle-step =
 //! 1000 / (Melem/s), or the time per iteration divided by 1000.
@@ -95,7 +101,9 @@ fn bench_scene(
     name: &str,
     param: f64,
     mut sim: Simulation,
+    backend: Backend,
 ) {
+    sim.set_backend(backend);
     let mut samples = Vec::new();
     group.bench_with_input(BenchmarkId::new(name, param), &param, |b, _| {
         b.iter(|| {
@@ -125,7 +133,11 @@ fn steps(c: &mut Criterion) {
         ("elastic+friction", [true, false, true, false, false]),
     ] {
         for density in [0.5, 0.9] {
-            bench_scene(&mut group, name, density, scene(&with_laws(on), density));
+            let sim = scene(&with_laws(on), density);
+            for b in Backend::available() {
+                let name = format!("{b}/{name}");
+                bench_scene(&mut group, &name, density, sim.clone(), b);
+            }
         }
     }
     group.finish();
@@ -192,7 +204,9 @@ fn per_law(c: &mut Criterion) {
     for (name, on) in scenes {
         let job = with_laws(on);
         let sim = rescene(&base, &job);
-        bench_kernel(&mut group, name, &sim, &job, Backend::detect());
+        for b in Backend::available() {
+            bench_kernel(&mut group, &format!("{b}/{name}"), &sim, &job, b);
+        }
     }
     group.finish();
 }
@@ -217,7 +231,7 @@ fn backends(c: &mut Criterion) {
     let sim = scene(&job, 0.9);
     let mut group = configure(c, "kernel");
     for b in Backend::available() {
-        bench_kernel(&mut group, &format!("{b:?}"), &sim, &job, b);
+        bench_kernel(&mut group, b.name(), &sim, &job, b);
     }
     group.finish();
 }
@@ -233,18 +247,20 @@ fn v1_job(c: &mut Criterion) {
     }
     sim.run(20_000, &mut samples).unwrap();
     let mut group = configure(c, "v1");
-    bench_kernel(&mut group, "kernel", &sim, &job, Backend::detect());
     let mut near_only = sim.state().pairs.clone();
     near_only.far = FarPairs::default();
-    bench_kernel_on(
-        &mut group,
-        "kernel-no-far",
-        &sim,
-        near_only,
-        &job,
-        Backend::detect(),
-    );
-    bench_scene(&mut group, "step", 0.95, sim);
+    for b in Backend::available() {
+        bench_kernel(&mut group, &format!("{b}/kernel"), &sim, &job, b);
+        bench_kernel_on(
+            &mut group,
+            &format!("{b}/kernel-no-far"),
+            &sim,
+            near_only.clone(),
+            &job,
+            b,
+        );
+        bench_scene(&mut group, &format!("{b}/step"), 0.95, sim.clone(), b);
+    }
     group.finish();
 }
 
@@ -274,7 +290,7 @@ fn cpu(c: &mut Criterion) {
             v
         })
     });
-    if Backend::detect() == Backend::Avx512 {
+    if Backend::Avx512.supported() {
         for op in ["sqrt-zmm", "div-zmm", "fma-zmm"] {
             group.bench_function(op, |b| {
                 // SAFETY: the CPU has AVX-512 (checked above).
@@ -282,44 +298,91 @@ fn cpu(c: &mut Criterion) {
             });
         }
     }
+    if Backend::Avx2.supported() {
+        for op in ["sqrt-ymm", "div-ymm", "fma-ymm"] {
+            group.bench_function(op, |b| {
+                // SAFETY: the CPU has AVX2 and FMA (checked above).
+                b.iter(|| unsafe { ymm_throughput(op, REPS) })
+            });
+        }
+    }
     group.finish();
 }
 
-/// `reps` square roots, divisions or fused multiply-adds of eight lanes, in
-/// sixteen independent chains (enough to cover their latency), so that the time
-/// is the instruction's throughput. The operands stay away from 1 and other
-/// values a divider might short-cut: √v · 1.3 tends to 1.69, 1.7/v
-/// alternates between v and 1.7/v.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn zmm_throughput(op: &str, reps: u64) -> f64 {
-    use std::arch::x86_64::*;
-    use std::hint::black_box;
-    let mut a = [_mm512_setzero_pd(); 16];
-    for (k, v) in a.iter_mut().enumerate() {
-        *v = _mm512_set1_pd(black_box(1.1 + 0.05 * k as f64));
-    }
-    let (scale, over) = (_mm512_set1_pd(1.3), _mm512_set1_pd(1.7));
-    let (one, eps) = (_mm512_set1_pd(1.0000001), _mm512_set1_pd(black_box(1e-9)));
-    macro_rules! chains {
-        ($v:ident => $e:expr) => {
-            for _ in 0..reps / 128 {
-                for _ in 0..8 {
-                    for $v in &mut a {
-                        *$v = $e;
-                    }
-                }
-                a = black_box(a);
+/// `unsafe fn $name(op, reps)`: `reps` square roots, divisions or fused
+/// multiply-adds of one vector register (`op` names them, with the suffix
+/// `$suffix`), in sixteen independent chains (enough to cover their latency),
+/// so that the time is the instruction's throughput. The operands stay away
+/// from 1 and other values a divider might short-cut: √v · 1.3 tends to
+/// 1.69, 1.7/v alternates between v and 1.7/v.
+macro_rules! throughput {
+    ($name:ident, $features:literal, $set1:ident, $zero:ident, $sqrt:ident, $mul:ident,
+     $div:ident, $fmadd:ident, $store:ident, $lanes:literal, $suffix:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $name(op: &str, reps: u64) -> f64 {
+            use std::arch::x86_64::*;
+            use std::hint::black_box;
+            let mut a = [$zero(); 16];
+            for (k, v) in a.iter_mut().enumerate() {
+                *v = $set1(black_box(1.1 + 0.05 * k as f64));
             }
-        };
-    }
-    match op {
-        "sqrt-zmm" => chains!(v => _mm512_mul_pd(_mm512_sqrt_pd(*v), scale)),
-        "div-zmm" => chains!(v => _mm512_div_pd(over, *v)),
-        _ => chains!(v => _mm512_fmadd_pd(*v, one, eps)),
-    }
-    a.iter().map(|&v| _mm512_reduce_add_pd(v)).sum()
+            let (scale, over) = ($set1(1.3), $set1(1.7));
+            let (one, eps) = ($set1(1.0000001), $set1(black_box(1e-9)));
+            macro_rules! chains {
+                ($x:ident => $e:expr) => {
+                    for _ in 0..reps / 128 {
+                        for _ in 0..8 {
+                            for $x in &mut a {
+                                *$x = $e;
+                            }
+                        }
+                        a = black_box(a);
+                    }
+                };
+            }
+            match op.strip_suffix($suffix) {
+                Some("sqrt") => chains!(v => $mul($sqrt(*v), scale)),
+                Some("div") => chains!(v => $div(over, *v)),
+                _ => chains!(v => $fmadd(*v, one, eps)),
+            }
+            let mut out = [0.0; $lanes];
+            let mut total = 0.0;
+            for v in a {
+                unsafe { $store(out.as_mut_ptr(), v) };
+                total += out.iter().sum::<f64>();
+            }
+            total
+        }
+    };
 }
+
+throughput!(
+    zmm_throughput,
+    "avx512f",
+    _mm512_set1_pd,
+    _mm512_setzero_pd,
+    _mm512_sqrt_pd,
+    _mm512_mul_pd,
+    _mm512_div_pd,
+    _mm512_fmadd_pd,
+    _mm512_storeu_pd,
+    8,
+    "-zmm"
+);
+throughput!(
+    ymm_throughput,
+    "avx2,fma",
+    _mm256_set1_pd,
+    _mm256_setzero_pd,
+    _mm256_sqrt_pd,
+    _mm256_mul_pd,
+    _mm256_div_pd,
+    _mm256_fmadd_pd,
+    _mm256_storeu_pd,
+    4,
+    "-ymm"
+);
 
 #[cfg(not(target_arch = "x86_64"))]
 fn cpu(_: &mut Criterion) {}

@@ -3,6 +3,11 @@
 #
 # usage: scripts/bench-vs-lammps.sh            (REPS=3 SEED=1 CORE=0 by default)
 #        REPS=5 SEED=2 CORE=1 KEEP=1 scripts/bench-vs-lammps.sh
+#        BACKENDS="portable avx2 avx512" scripts/bench-vs-lammps.sh
+#
+# BACKENDS (default: every one `sweep --version` says this CPU runs) are the
+# lanes sweep's kernel runs on (`sweep --backend`); each repetition runs every
+# one of them beside LAMMPS, so the ratios of a backend are measured side by side.
 #
 # The scene (docs/MODEL.md §1-2): N = 1000 alumina spheres, d = 10 nm, E = 382 GPa,
 # nu = 0.25, rho_m = 3990 kg/m^3 (m = pi/6 rho_m d^3 = 2.0892e-21 kg, J = 0.1 m d^2),
@@ -67,8 +72,11 @@
 #     with positions rescaled affinely every step, as sweep; after 50,000 steps
 #     L = L0 sqrt(0.5/0.8) (density 0.8 exactly; sweep stops exactly there too).
 #     Velocities are peculiar (not remapped) in both.
-#   - Neighbour lists: the same skin 0.2 d (2e-9 m) in both. LAMMPS: binned
-#     Verlet list, `neigh_modify delay 0 every 1 check yes` (rebuild when an atom
+#   - Neighbour lists: each engine at its own skin, the one it is run with: LAMMPS
+#     0.2 d (2e-9 m), sweep its default 0.05 d (SWEEP_SKIN_D; a free speed knob
+#     that changes results only in the last bits, docs/trade.md). Until 2026-12
+#     this comment said both ran at 0.2 d, but sweep always ran at its default.
+#     LAMMPS: binned Verlet list, `neigh_modify delay 0 every 1 check yes` (rebuild when an atom
 #     has moved skin/2 since the last build; the affine remap counts as motion,
 #     so the compression itself triggers rebuilds), deck 2 builds a second list
 #     for the table (cutoff 1.5 d + skin), default atom sorting. sweep: cell
@@ -112,6 +120,7 @@ ROOT=$(cd "$HERE/.." && pwd)
 DECKS="$HERE/lammps"
 
 REPS=${REPS:-3}
+SWEEP_SKIN_D=${SWEEP_SKIN_D:-0.05}
 SEED=${SEED:-1}
 CORE=${CORE:-0}
 LMP=${LMP:-lmp}
@@ -158,6 +167,10 @@ if [ "$KEEP" = 1 ]; then say "work directory kept: $WORK"; else trap 'rm -rf "$W
 # A private copy: a concurrent rebuild must not change the binary mid-benchmark.
 cp "$TARGET_DIR/release/sweep" "$WORK/sweep"
 SWEEP="$WORK/sweep"
+if [ -z "${BACKENDS:-}" ]; then
+    BACKENDS=$("$SWEEP" --version | sed -n 's/.*this CPU runs \(.*\))$/\1/p' | tr -d ',')
+fi
+for b in $BACKENDS; do "$SWEEP" --backend "$b" --version >/dev/null || die "backend $b: not on this CPU"; done
 
 # --- parameters (SI) --------------------------------------------------------
 python3 "$DECKS/params.py" --steps "$STEPS" --from 0.5 --to 0.8 > "$WORK/params.sh"
@@ -169,6 +182,7 @@ printf '   strain rate 2 eps/dt = %.6g 1/s; fix deform trate = ln(1-eps)/dt = %.
 LMP_VERSION=$(lammps_version "$LMP")
 printf '   m = %.8g kg, Mindlin k_t = c_m E = %.8g Pa, skin = %.3g m, Hamaker table %s points\n' "$MASS" "$KT" "$SKIN" "$NTABLE"
 say "   LAMMPS: $(command -v "$LMP") ($LMP_VERSION), sweep: $(cd "$ROOT" && git rev-parse --short HEAD 2>/dev/null || echo '?') + working tree"
+say "   sweep backends: $BACKENDS (this CPU: $("$SWEEP" --version)), sweep skin $SWEEP_SKIN_D d"
 
 # --- inputs -----------------------------------------------------------------
 "$SWEEP" structure --seed "$SEED" --particles "$N" --density 0.5 --no-hamaker --out "$WORK/deck1.data" >/dev/null
@@ -255,19 +269,19 @@ EOF
     show
 }
 
-run_sweep() { # deck rep
-    local deck=$1 rep=$2 out t0 t1
-    local args=(simulate --strain-per-step "$EPS" --particles "$N" --seed "$SEED"
+run_sweep() { # deck rep backend
+    local deck=$1 rep=$2 backend=$3 out t0 t1
+    local args=(--backend "$backend" simulate --strain-per-step "$EPS" --particles "$N" --seed "$SEED"
                 --pre-relax-ns 0 --post-relax-ns 0 --target-density 0.8
-                --dt-factor "$DT_FACTOR" --c-h 0 --no-viscous --no-bonds)
+                --dt-factor "$DT_FACTOR" --skin-d "$SWEEP_SKIN_D" --c-h 0 --no-viscous --no-bonds)
     [ "$deck" = 1 ] && args+=(--no-hamaker)
-    out="$WORK/sweep-deck$deck-rep$rep.out"
+    out="$WORK/sweep-$backend-deck$deck-rep$rep.out"
     t0=$(now)
     "${PIN[@]}" "$SWEEP" "${args[@]}" > "$out" 2>&1 || die "sweep deck $deck failed: $(tail -3 "$out")"
     t1=$(now)
-    python3 - "$out" "$deck" "$rep" "$t0" "$t1" >> "$RESULTS" <<'EOF'
+    python3 - "$out" "$deck" "$rep" "$t0" "$t1" "$backend" >> "$RESULTS" <<'EOF'
 import re, sys
-path, deck, rep, t0, t1 = sys.argv[1:]
+path, deck, rep, t0, t1, backend = sys.argv[1:]
 text = open(path).read()
 wall = re.search(r"^wall time: ([0-9.eE+-]+) s \(([0-9.eE+-]+) ns per particle-step\)", text, re.M)
 steps = re.search(r"^steps: (\d+)", text, re.M)
@@ -275,7 +289,7 @@ p = re.search(r"^pressure at the end of compression: ([0-9.eE+-]+) MPa", text, r
 rho = re.search(r"^final density: ([0-9.eE+-]+)", text, re.M)
 if not (wall and steps and p and rho):
     sys.exit(f"could not parse {path}")
-print(f"sweep {deck} {rep} {float(wall.group(2)):.4f} {float(wall.group(1)):.4f} "
+print(f"sweep-{backend} {deck} {rep} {float(wall.group(2)):.4f} {float(wall.group(1)):.4f} "
       f"{float(t1) - float(t0):.3f} {float(p.group(1)):.4f} {float(rho.group(1)):.6f} steps={steps.group(1)}")
 EOF
     show
@@ -283,7 +297,7 @@ EOF
 
 show() { # the last result, readable
     tail -1 "$RESULTS" | awk '{
-        eng = ($1 == "lammps") ? "LAMMPS" : "sweep ";
+        eng = ($1 == "lammps") ? "LAMMPS         " : sprintf("%-15s", $1);
         extra = $9; sub("builds=", "neighbour-list builds ", extra); sub("steps=", "steps ", extra);
         printf "   rep %s  %s deck %s  %7.2f ns/particle-step  (run %6.3f s, process %6.3f s)  p_end %8.2f MPa  density %s  %s\n",
                $3, eng, $2, $4, $5, $6, $7, $8, extra }'
@@ -295,9 +309,9 @@ if [ -r /proc/loadavg ]; then
 fi
 for rep in $(seq 1 "$REPS"); do
     run_lammps 1 "$rep"
-    run_sweep 1 "$rep"
+    for b in $BACKENDS; do run_sweep 1 "$rep" "$b"; done
     run_lammps 2 "$rep"
-    run_sweep 2 "$rep"
+    for b in $BACKENDS; do run_sweep 2 "$rep" "$b"; done
 done
 
 # --- summary ----------------------------------------------------------------
@@ -306,15 +320,22 @@ python3 - "$RESULTS" <<'EOF'
 import statistics as st, sys
 rows = [l.split() for l in open(sys.argv[1]) if l.strip()]
 names = {"1": "deck 1 elastic+friction", "2": "deck 2 +van der Waals"}
+engines = list(dict.fromkeys(r[0] for r in rows))
 for deck in ("1", "2"):
     med = {}
-    for eng in ("lammps", "sweep"):
+    for eng in engines:
         ns = [float(r[3]) for r in rows if r[0] == eng and r[1] == deck]
         p = [float(r[6]) for r in rows if r[0] == eng and r[1] == deck]
         med[eng] = st.median(ns)
-        print(f"   {names[deck]:24s} {eng:6s}  median {med[eng]:8.2f} ns/particle-step "
+        print(f"   {names[deck]:24s} {eng:15s} median {med[eng]:8.2f} ns/particle-step "
               f"(min {min(ns):.2f}, max {max(ns):.2f})   p_end median {st.median(p):8.2f} MPa")
-    print(f"   {names[deck]:24s} LAMMPS/sweep = {med['lammps'] / med['sweep']:.2f}")
+    for eng in engines:
+        if eng != "lammps":
+            # Each repetition's ratio (LAMMPS and sweep ran one after the other).
+            per = [float(l[3]) / float(s[3]) for l in rows if l[0] == "lammps" and l[1] == deck
+                   for s in rows if s[0] == eng and s[1] == deck and s[2] == l[2]]
+            print(f"   {names[deck]:24s} LAMMPS/{eng} = {med['lammps'] / med[eng]:.2f} "
+                  f"(per repetition {min(per):.2f}-{max(per):.2f})")
 EOF
 for deck in 1 2; do
     awk -v deck="$deck" '$2 == "|" && $1 ~ /^(Pair|Neigh|Comm|Output|Modify|Other)$/ {

@@ -1,8 +1,9 @@
-//! The pair kernel's backends (portable lanes, AVX-512 where the CPU has it)
-//! give the same bits: every force of a dense packing, and whole trajectories
-//! with every law on, with compression, bonds breaking and list rebuilds.
-//! On a CPU without AVX-512 only the portable backend runs and these tests
-//! check it against itself (still exercising both code paths' entry points).
+//! The pair kernel's backends (portable lanes; AVX2 and AVX-512 on x86-64,
+//! NEON on aarch64, where the CPU has them) give the same bits: every force
+//! of a dense packing, and whole trajectories with every law on, with
+//! compression, bonds breaking and list rebuilds. On a CPU with none of them
+//! only the portable backend runs and these tests check it against itself
+//! (still exercising every code path's entry points).
 
 mod common;
 
@@ -24,8 +25,7 @@ fn run_on(backend: Backend, job: &sweep::engine::JobParams) -> (Vec<Sample>, Str
 
 #[test]
 fn whole_trajectories_are_bit_identical_on_every_backend() {
-    let backends = Backend::available();
-    eprintln!("backends: {backends:?}");
+    let backends = common::every_backend_of_this_cpu("backends");
     for (seed, laws) in [
         (1, Laws::default()),
         (2, {

@@ -385,7 +385,7 @@ fn migrations_are_valid() {
 
 #[test]
 fn the_eta_follows_the_jobs_that_can_run_in_parallel() {
-    use sweep::cli::campaign::makespan;
+    use sweep::runner::estimate::makespan;
     // One long job left: two workers do not halve it (issue 14's v5 case:
     // 68 minutes left, not 34).
     assert_eq!(makespan(&[68.0], 2), 68.0);

@@ -71,6 +71,7 @@ fn hash(job: &JobParams, backend: Backend) -> String {
 
 #[test]
 fn each_law_set_gives_its_pinned_results_on_every_backend() {
+    common::every_backend_of_this_cpu("golden");
     for backend in Backend::available() {
         let found: Vec<(&str, String)> = GOLDEN
             .iter()

@@ -269,7 +269,7 @@ fn unsafe_code_is_only_in_the_lanes_the_kernel_and_the_cpu_clock() {
         "unsafe",
         files_containing(&["unsafe "]),
         &[
-            "src/engine/lanes.rs",
+            "src/engine/lanes/",
             "src/engine/forces/",
             "src/engine/integrate.rs",
             "src/runner/worker.rs",

@@ -688,6 +688,7 @@ fn pair_step((_, history_dt, strain_rate, bonds_form): (&str, f64, f64, bool)) -
 
 #[test]
 fn the_kernel_computes_what_the_reference_computes_pair_by_pair() {
+    common::every_backend_of_this_cpu("reference laws");
     let (near, far) = pairs(18);
     let (aims, near): (Vec<Aim>, Vec<Pair>) = near.into_iter().unzip();
     let ascending: (Vec<usize>, Vec<usize>) = ((0..near.len()).collect(), (0..far.len()).collect());

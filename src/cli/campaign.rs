@@ -11,7 +11,7 @@ use clap::Args;
 use super::{default_db, resolve_db, workers};
 use crate::engine::PhasePlan;
 use crate::runner::report::{human_duration, Reporter};
-use crate::runner::{self, adaptive, calibrate, RunOptions};
+use crate::runner::{self, adaptive, calibrate, estimate, RunOptions};
 use crate::store::{CampaignRow, JobStatus, RateProgress, Store};
 use crate::sweep::{AdaptiveSeeds, Campaign, RateSpec, SeedSelection, Variant};
 
@@ -72,10 +72,6 @@ fn warn(campaign: &Campaign) {
     }
 }
 
-/// The makespan of jobs of the given durations on `workers` workers, longest
-/// first (as `sweep run` orders them): LPT, within 4/3 of the best.
-pub use crate::slurm::makespan;
-
 /// What of `campaign` remains to run against the database `db`: per
 /// variant and rate, the jobs not done and their particle-steps (less what
 /// their checkpoints hold), and the wall time left (`job_seconds`: the
@@ -132,7 +128,7 @@ fn remaining(
     } else {
         format!(
             ", about {} on {workers} worker(s)",
-            human_duration(makespan(&left_seconds, workers))
+            human_duration(estimate::makespan(&left_seconds, workers))
         )
     };
     outln!(
@@ -364,11 +360,12 @@ fn print_calibrations(campaign: &Campaign, calibrations: &Calibrations) -> anyho
             String::new()
         };
         outln!(
-            "calibration on this machine{label}: {:.1} ns per particle-step at density {}, {:.1} at {}",
+            "calibration on this machine{label}: {:.1} ns per particle-step at density {}, {:.1} at {} ({} backend)",
             c.low_density_ns,
             spec.protocol.initial_density,
             c.high_density_ns,
-            spec.protocol.target_density
+            spec.protocol.target_density,
+            c.backend
         );
     }
     Ok(())
@@ -391,28 +388,24 @@ fn print_makespans(
     } else {
         (job_seconds.to_vec(), &|s: f64| human_duration(s))
     };
-    let Some((k, longest)) = durations
-        .iter()
-        .copied()
-        .enumerate()
-        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))
-    else {
+    let array = args.slurm.then_some((args.tasks, args.cpus_per_task));
+    let Some(m) = estimate::Makespans::of(&durations, workers, array) else {
         return Ok(());
     };
     outln!(
         "estimated wall time on {workers} worker(s) (the makespan, longest job first): {} ({} of computing)",
-        unit(makespan(&durations, workers)),
-        unit(durations.iter().sum())
+        unit(m.pool),
+        unit(m.total)
     );
-    if args.slurm {
-        let m = crate::slurm::array_makespan(&durations, args.tasks, args.cpus_per_task);
+    if let Some(array) = m.array {
         outln!(
             "makespan as a Slurm array of {} task(s) x {} CPU(s), all running at once: {}",
             args.tasks,
             args.cpus_per_task,
-            unit(m)
+            unit(array)
         );
     }
+    let (k, longest) = m.critical;
     outln!(
         "critical path: the longest single job, {}, needs {}: no pool or array finishes the campaign sooner",
         runner::job_label(&campaign.jobs[k]),
@@ -534,50 +527,6 @@ fn close_run(
         return std::process::ExitCode::from(super::EXIT_JOBS_FAILED);
     }
     std::process::ExitCode::SUCCESS
-}
-
-/// Time left: the unfinished jobs' remaining work at the speed measured for
-/// their variant and rate (else the campaign's), run longest first on
-/// `workers` workers; and the longest remaining job, which no pool can
-/// shorten: (makespan, longest, its label). None before anything is measured.
-fn eta(rows: &[crate::store::JobRow], workers: usize) -> Option<(f64, f64, String)> {
-    let done_work = |r: &crate::store::JobRow| {
-        if r.status == JobStatus::Done {
-            r.cost
-        } else {
-            r.cost * r.steps as f64 / r.total_steps.max(1) as f64
-        }
-    };
-    let speed = |pick: &dyn Fn(&crate::store::JobRow) -> bool| {
-        let (w, c) = rows
-            .iter()
-            .filter(|r| pick(r))
-            .fold((0.0, 0.0), |(w, c), r| {
-                (w + r.wall_seconds, c + done_work(r))
-            });
-        (w > 0.0 && c > 0.0).then(|| w / c)
-    };
-    let overall = speed(&|_| true)?;
-    let mut left = Vec::new();
-    for r in rows
-        .iter()
-        .filter(|r| matches!(r.status, JobStatus::Pending | JobStatus::Running))
-    {
-        let per = speed(&|o| o.variant == r.variant && o.rate == r.rate).unwrap_or(overall);
-        let label = if r.variant.is_empty() {
-            format!("{} seed {}", r.rate, r.seed)
-        } else {
-            format!("[{}] {} seed {}", r.variant, r.rate, r.seed)
-        };
-        left.push(((r.cost - done_work(r)) * per, label));
-    }
-    let (longest, label) = left
-        .iter()
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .cloned()
-        .unwrap_or((0.0, String::new()));
-    let durations: Vec<f64> = left.iter().map(|l| l.0).collect();
-    Some((makespan(&durations, workers), longest, label))
 }
 
 pub fn status(args: &StatusArgs) -> anyhow::Result<()> {
@@ -706,8 +655,8 @@ fn print_run_state(
         .iter()
         .filter(|r| r.status == JobStatus::Running)
         .collect();
-    let holder = crate::runner::lock::CampaignLock::holder(db);
-    let eta = eta(rows, cores as usize);
+    let holder = crate::store::Store::writer(db);
+    let eta = estimate::time_left(rows, cores as usize);
     outln!(
         "work done {:.1}% ({:.3e} of {:.3e} particle-steps), {} of computing so far",
         100.0 * cost_done / cost.max(1.0),
@@ -732,11 +681,12 @@ fn print_run_state(
         (None, true) => {}
     }
     match eta {
-        Some((seconds, longest, label)) if cost_done < cost => outln!(
-            "ETA {} on {cores} worker(s), longest job first{}; the longest remaining job ({label}) needs {}",
-            human_duration(seconds),
+        Some(left) if cost_done < cost => outln!(
+            "ETA {} on {cores} worker(s), longest job first{}; the longest remaining job ({}) needs {}",
+            human_duration(left.makespan),
             if holder.is_none() { ", once resumed" } else { "" },
-            human_duration(longest)
+            left.longest_job,
+            human_duration(left.longest)
         ),
         None if cost_done < cost => outln!("ETA unknown (nothing measured yet)"),
         _ => {}

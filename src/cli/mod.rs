@@ -49,12 +49,53 @@ use std::sync::Arc;
 use anyhow::{bail, Context};
 use clap::{Parser, Subcommand};
 
+use crate::engine::lanes::{Backend, UnsupportedBackend};
+
 /// Parameter sweeps of 2D granular-dynamics compaction of nanopowders.
 #[derive(Debug, Parser)]
-#[command(name = "sweep", version, about, long_about = None)]
+#[command(name = "sweep", version = version_line(), about, long_about = None)]
 pub struct Cli {
+    /// Lanes of the pair kernel and the integrator: auto (the fastest this
+    /// CPU has), portable, avx2, avx512 or neon. Every backend gives the same
+    /// bits; this is for measuring them side by side.
+    #[arg(long, global = true, env = "SWEEP_BACKEND", value_parser = parse_backend, default_value = "auto")]
+    pub backend: BackendChoice,
     #[command(subcommand)]
     pub command: Command,
+}
+
+/// `--backend`: the fastest the CPU has, or one by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendChoice {
+    Auto,
+    Named(Backend),
+}
+
+fn parse_backend(s: &str) -> Result<BackendChoice, String> {
+    if s == "auto" {
+        return Ok(BackendChoice::Auto);
+    }
+    let b = Backend::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Backend::ALL.iter().map(|b| b.name()).collect();
+        format!("expected auto, {}", names.join(", "))
+    })?;
+    if !b.supported() {
+        return Err(UnsupportedBackend(b).to_string());
+    }
+    Ok(BackendChoice::Named(b))
+}
+
+/// `sweep --version`: the version, the build, and the kernel's backends on this CPU.
+fn version_line() -> &'static str {
+    let available: Vec<&str> = Backend::available().iter().map(|b| b.name()).collect();
+    let line = format!(
+        "{} ({}; kernel backend {} by default, this CPU runs {})",
+        env!("CARGO_PKG_VERSION"),
+        crate::provenance::build_id(),
+        Backend::best(),
+        available.join(", ")
+    );
+    Box::leak(line.into_boxed_str())
 }
 
 #[derive(Debug, Subcommand)]
@@ -103,6 +144,11 @@ pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// Run the parsed command and decide the exit code.
 pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
+    let preferred = match cli.backend {
+        BackendChoice::Auto => None,
+        BackendChoice::Named(b) => Some(b),
+    };
+    Backend::prefer(preferred)?;
     let ok = |r: anyhow::Result<()>| r.map(|()| std::process::ExitCode::SUCCESS);
     match cli.command {
         Command::Simulate(args) => ok(simulate::run(&args)),
@@ -198,7 +244,7 @@ pub fn workers(jobs: Option<usize>) -> anyhow::Result<usize> {
 /// A database opened to store derived results (analyses, comparisons).
 pub enum ResultsStore {
     /// Under the database's lock: read and store.
-    Write(crate::store::Store, crate::runner::lock::CampaignLock),
+    Write(crate::store::Store),
     /// A `sweep run` (this pid) holds the lock: read only, store nothing.
     ReadOnly(crate::store::Store, String),
 }
@@ -208,24 +254,23 @@ impl ResultsStore {
     /// a running `sweep run`'s writer), or open it read-only while a run
     /// holds it.
     pub fn open(db: &Path) -> anyhow::Result<ResultsStore> {
-        use crate::runner::lock::{CampaignLock, LockError};
+        use crate::store::{lock::LockError, Store, StoreError};
         if !db.exists() {
             // Say so (open would create an empty database).
-            crate::store::Store::open_read_only(db)?;
+            Store::open_read_only(db)?;
         }
-        match CampaignLock::acquire(db) {
-            Ok(lock) => Ok(ResultsStore::Write(crate::store::Store::open(db)?, lock)),
-            Err(LockError::Busy { pid, .. }) => Ok(ResultsStore::ReadOnly(
-                crate::store::Store::open_read_only(db)?,
-                pid,
-            )),
+        match Store::open_locked(db) {
+            Ok(store) => Ok(ResultsStore::Write(store)),
+            Err(StoreError::Lock(LockError::Busy { pid, .. })) => {
+                Ok(ResultsStore::ReadOnly(Store::open_read_only(db)?, pid))
+            }
             Err(e) => Err(e.into()),
         }
     }
 
     pub fn store(&self) -> &crate::store::Store {
         match self {
-            ResultsStore::Write(s, _) | ResultsStore::ReadOnly(s, _) => s,
+            ResultsStore::Write(s) | ResultsStore::ReadOnly(s, _) => s,
         }
     }
 
@@ -239,7 +284,7 @@ impl ResultsStore {
         save: impl FnOnce(&mut crate::store::Store) -> Result<(), crate::store::StoreError>,
     ) -> anyhow::Result<()> {
         match self {
-            ResultsStore::Write(s, _) => {
+            ResultsStore::Write(s) => {
                 save(s)?;
                 let inv = crate::provenance::Invocation::current(0);
                 s.record_invocation(Some(campaign_id), command, &inv)?;

@@ -116,7 +116,7 @@ fn build(store: &Store, db: &Path, campaign_id: i64) -> anyhow::Result<String> {
             .map(|r| r.name.clone())
             .collect(),
         jobs: &jobs,
-        writer: crate::runner::lock::CampaignLock::holder(db),
+        writer: crate::store::Store::writer(db),
         analyses: variants.into_iter().map(|(_, _, a)| a).collect(),
         comparison,
         figures,

@@ -534,6 +534,7 @@ fn print_summary(
         out,
         "wall time: {wall:.2} s ({per:.2} ns per particle-step)"
     )?;
+    writeln!(out, "kernel backend: {}", sim.backend())?;
     writeln!(out, "final density: {:.6}", sim.density())?;
     writeln!(
         out,
@@ -663,7 +664,7 @@ impl SnapshotFiles {
     fn finish(&self, sim: &Simulation, written: &[SnapshotPoint]) -> anyhow::Result<()> {
         let path = self.dir.join("index.csv");
         let mut text = String::from("step,label,density,time_ns,file\n");
-        let dt_ns = sim.dt() * sim.units().time_ns();
+        let dt_ns = sim.params().dt_ns();
         for p in written {
             text.push_str(&format!(
                 "{},\"{}\",{},{},step-{:012}.{}\n",

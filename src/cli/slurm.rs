@@ -11,7 +11,6 @@ use clap::Args;
 
 use super::default_db;
 use crate::engine::MODEL_VERSION;
-use crate::runner::lock::CampaignLock;
 use crate::runner::report::{human_duration, Reporter};
 use crate::runner::{self, adaptive, Event, RunOptions};
 use crate::slurm::{self, Manifest, ManifestJob, ManifestTask, Progress, ScriptOptions, TaskState};
@@ -223,8 +222,7 @@ fn report_merges(merged: &[Merged], verbose: bool) -> anyhow::Result<Vec<String>
 pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
     let db = super::resolve_db(&args.db)?;
     Store::open_read_only(&db)?;
-    let _lock = CampaignLock::acquire(&db)?;
-    let mut store = Store::open(&db)?;
+    let mut store = Store::open_locked(&db)?;
     let mut notes = Vec::new();
     let mut refused = Vec::new();
     let mut any = false;
@@ -331,11 +329,9 @@ fn submission_db(args: &SubmitArgs) -> anyhow::Result<PathBuf> {
 struct CampaignState {
     /// None for a dry run of a database that does not exist yet.
     store: Option<Store>,
-    /// None when a dry run finds the campaign not registered.
+    /// None when a dry run finds the campaign not registered. A real
+    /// submission's store holds the database's lock until it returns.
     campaign_id: Option<i64>,
-    /// A real submission holds the lock until it returns (after the store
-    /// closes: fields drop in order).
-    _lock: Option<CampaignLock>,
 }
 
 /// The campaign's state: for a real submission, registered (under the lock)
@@ -351,7 +347,6 @@ fn open_campaign_state(
             return Ok(CampaignState {
                 store: None,
                 campaign_id: None,
-                _lock: None,
             });
         }
         let store = Store::open_read_only(db)?;
@@ -359,11 +354,9 @@ fn open_campaign_state(
         return Ok(CampaignState {
             store: Some(store),
             campaign_id: id,
-            _lock: None,
         });
     }
-    let lock = CampaignLock::acquire(db)?;
-    let mut store = Store::open(db)?;
+    let mut store = Store::open_locked(db)?;
     let id = store.register(campaign)?;
     let inv = crate::provenance::Invocation::current(0);
     store.record_invocation(Some(id), "submit", &inv)?;
@@ -374,7 +367,6 @@ fn open_campaign_state(
     Ok(CampaignState {
         store: Some(store),
         campaign_id: Some(id),
-        _lock: Some(lock),
     })
 }
 
@@ -497,7 +489,7 @@ fn write_submission_files(
 ) -> anyhow::Result<SubmissionFiles> {
     let tasks = args.tasks.min(todo.len());
     let costs: Vec<f64> = todo.iter().map(|t| t.1).collect();
-    let groups = slurm::assign(&costs, tasks);
+    let groups = crate::runner::estimate::assign(&costs, tasks);
 
     let dir = if args.dry_run {
         let d = submissions_dir(db).join("dry-run");

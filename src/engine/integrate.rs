@@ -1,16 +1,18 @@
 //! The O(N) loops of one velocity-Verlet step (MODEL.md §1, §3.3) over the
 //! particle arrays, and the per-step observables built from their sums.
 //!
-//! The loops run eight particles at a time on the engine's [`Lanes`] (AVX-512
-//! where the kernel runs on it, the portable lanes otherwise: the same
-//! operations, so the same bits). The reductions (the largest displacement,
+//! The loops run eight particles at a time on the kernel's [`Lanes`]
+//! (AVX-512, AVX2 or NEON where the kernel runs on them, the portable lanes
+//! otherwise: the same operations, so the same bits). The reductions (the largest displacement,
 //! the kinetic sums) ride along in the same pass, one accumulator per lane,
 //! so each loop reads and writes every array once.
 
 use super::forces::PairStats;
-#[cfg(target_arch = "x86_64")]
-use super::lanes::Avx512;
+#[cfg(target_arch = "aarch64")]
+use super::lanes::Neon;
 use super::lanes::{sum8, Backend, Lanes, Portable, WIDTH};
+#[cfg(target_arch = "x86_64")]
+use super::lanes::{Avx2, Avx512};
 use super::observe::StepObservables;
 use super::schedule;
 
@@ -37,9 +39,9 @@ pub struct Kick {
 
 /// First half kick, drift by `dt` and affine rescale by `ratio`; returns the
 /// largest squared displacement from the build positions scaled by
-/// `build_scale` (the neighbour-list criterion). On AVX-512 when `backend`
-/// says so: the same operations per particle and the same reductions, so the
-/// same bits.
+/// `build_scale` (the neighbour-list criterion). On the lanes of `backend`:
+/// the same operations per particle and the same reductions on every one,
+/// so the same bits.
 #[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
     backend: Backend,
@@ -51,32 +53,54 @@ pub fn kick_drift(
     build_y: &[f64],
     build_scale: f64,
 ) -> f64 {
+    let args = (p, kick, dt, ratio, build_x, build_y, build_scale);
     match backend {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: the backend is only ever Avx512 on a CPU that has it.
-        Backend::Avx512 => unsafe {
-            kick_drift_avx512(p, kick, dt, ratio, build_x, build_y, build_scale)
-        },
+        // SAFETY: a simulation's backend is one its CPU supports.
+        Backend::Avx512 => unsafe { kick_drift_avx512(args) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Backend::Avx2 => unsafe { kick_drift_avx2(args) },
+        #[cfg(target_arch = "aarch64")]
+        // SAFETY: NEON is part of the aarch64 baseline.
+        Backend::Neon => unsafe { kick_drift_tuple::<Neon>(args) },
         // SAFETY: the portable lanes need no CPU feature.
-        _ => unsafe {
-            kick_drift_body::<Portable>(p, kick, dt, ratio, build_x, build_y, build_scale)
-        },
+        _ => unsafe { kick_drift_tuple::<Portable>(args) },
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
-unsafe fn kick_drift_avx512(
-    p: Particles,
-    kick: Kick,
-    dt: f64,
-    ratio: f64,
-    build_x: &[f64],
-    build_y: &[f64],
-    build_scale: f64,
-) -> f64 {
-    unsafe { kick_drift_body::<Avx512>(p, kick, dt, ratio, build_x, build_y, build_scale) }
+/// [`kick_drift`]'s arguments.
+type KickDriftArgs<'a> = (Particles<'a>, Kick, f64, f64, &'a [f64], &'a [f64], f64);
+
+#[inline(always)]
+unsafe fn kick_drift_tuple<L: Lanes>((p, kick, dt, ratio, bx, by, scale): KickDriftArgs) -> f64 {
+    unsafe { kick_drift_body::<L>(p, kick, dt, ratio, bx, by, scale) }
 }
+
+/// The instances of the integrator's loops compiled with a backend's CPU
+/// features (x86-64 only).
+macro_rules! integrator_with {
+    ($drift:ident, $sum:ident, $lanes:ty, $features:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $drift(args: KickDriftArgs) -> f64 {
+            unsafe { kick_drift_tuple::<$lanes>(args) }
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $sum(args: KickSumArgs) -> KineticSums {
+            unsafe { kick_sum_tuple::<$lanes>(args) }
+        }
+    };
+}
+
+integrator_with!(
+    kick_drift_avx512,
+    kick_sum_avx512,
+    Avx512,
+    "avx512f,avx512vl,avx512bw,avx512dq"
+);
+integrator_with!(kick_drift_avx2, kick_sum_avx2, Avx2, "avx2,fma,popcnt");
 
 /// One pass over the particles, eight at a time: the kick, the drift and
 /// the displacement since the build, reduced by `max` per lane (exact, so
@@ -174,8 +198,8 @@ pub struct KineticSums {
 }
 
 /// Second half kick; returns the kinetic sums of the new velocities
-/// ([`kinetic_sums`], so the two agree bit for bit). On AVX-512 when
-/// `backend` says so, with the same bits.
+/// ([`kinetic_sums`], so the two agree bit for bit). On the lanes of
+/// `backend`, with the same bits on every one.
 #[allow(clippy::too_many_arguments)]
 pub fn kick_sum(
     backend: Backend,
@@ -187,27 +211,38 @@ pub fn kick_sum(
     torque: &[f64],
     kick: Kick,
 ) -> KineticSums {
+    let args = (vx, vy, omega, fx, fy, torque, kick);
     match backend {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: the backend is only ever Avx512 on a CPU that has it.
-        Backend::Avx512 => unsafe { kick_sum_avx512(vx, vy, omega, fx, fy, torque, kick) },
+        // SAFETY: a simulation's backend is one its CPU supports.
+        Backend::Avx512 => unsafe { kick_sum_avx512(args) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Backend::Avx2 => unsafe { kick_sum_avx2(args) },
+        #[cfg(target_arch = "aarch64")]
+        // SAFETY: NEON is part of the aarch64 baseline.
+        Backend::Neon => unsafe { kick_sum_tuple::<Neon>(args) },
         // SAFETY: the portable lanes need no CPU feature.
-        _ => unsafe { kick_sum_body::<Portable>(vx, vy, omega, fx, fy, torque, kick) },
+        _ => unsafe { kick_sum_tuple::<Portable>(args) },
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
-unsafe fn kick_sum_avx512(
-    vx: &mut [f64],
-    vy: &mut [f64],
-    omega: &mut [f64],
-    fx: &[f64],
-    fy: &[f64],
-    torque: &[f64],
-    kick: Kick,
+/// [`kick_sum`]'s arguments.
+type KickSumArgs<'a> = (
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a [f64],
+    &'a [f64],
+    &'a [f64],
+    Kick,
+);
+
+#[inline(always)]
+unsafe fn kick_sum_tuple<L: Lanes>(
+    (vx, vy, omega, fx, fy, torque, kick): KickSumArgs,
 ) -> KineticSums {
-    unsafe { kick_sum_body::<Avx512>(vx, vy, omega, fx, fy, torque, kick) }
+    unsafe { kick_sum_body::<L>(vx, vy, omega, fx, fy, torque, kick) }
 }
 
 /// The kinetic sums of the current velocities: the same sums as

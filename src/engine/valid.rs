@@ -70,6 +70,12 @@ impl ValidParams {
         time_step_s(&self.params.protocol, &self.params.model.material)
     }
 
+    /// The time step in ns: `protocol.dt_factor` T (the product the phase
+    /// plan and the sampled times are made of).
+    pub fn dt_ns(&self) -> f64 {
+        self.params.protocol.dt_factor * self.units.time_ns()
+    }
+
     /// The strain rate v = 2ε/dt of the compression, 1/s.
     pub fn strain_rate_per_s(&self) -> f64 {
         strain_rate_per_s(self.params.strain_per_step, self.dt_s())

@@ -3,6 +3,7 @@
 
 use std::time::Instant;
 
+use crate::engine::lanes::Backend;
 use crate::engine::sim::CHUNK_PARTICLE_STEPS;
 use crate::engine::{JobParams, Phase, Simulation};
 
@@ -13,6 +14,8 @@ pub struct Calibration {
     pub low_density_ns: f64,
     /// At the target density (post-relaxation), after a fast compression.
     pub high_density_ns: f64,
+    /// The kernel's lanes it was measured on.
+    pub backend: Backend,
 }
 
 impl Calibration {
@@ -66,5 +69,6 @@ pub fn calibrate(params: &JobParams) -> Result<Calibration, String> {
     Ok(Calibration {
         low_density_ns,
         high_density_ns,
+        backend: sim.backend(),
     })
 }

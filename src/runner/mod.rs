@@ -13,8 +13,8 @@
 
 pub mod adaptive;
 pub mod calibrate;
+pub mod estimate;
 pub mod events;
-pub mod lock;
 pub mod log;
 pub mod report;
 mod worker;
@@ -101,8 +101,6 @@ impl Counters {
 pub enum RunError {
     #[error(transparent)]
     Store(#[from] StoreError),
-    #[error(transparent)]
-    Lock(#[from] lock::LockError),
     #[error(transparent)]
     Spec(#[from] SpecError),
     #[error("writer thread: {0}")]
@@ -221,7 +219,6 @@ pub fn run_campaign(
     reporter: &mut dyn FnMut(&Event),
 ) -> Result<RunReport, RunError> {
     let started = std::time::Instant::now();
-    let _lock = lock::CampaignLock::acquire(db)?;
     let Opened {
         store,
         campaign_id,
@@ -361,7 +358,7 @@ struct Opened {
 /// Register the campaign (and the invocation), take back the jobs an
 /// interrupted run left running, and replay the adaptive rules (if on).
 fn open_campaign(db: &Path, campaign: &Campaign, options: &RunOptions) -> Result<Opened, RunError> {
-    let mut store = Store::open(db)?;
+    let mut store = Store::open_locked(db)?;
     let campaign_id = store.register(campaign)?;
     if let Some(inv) = &options.invocation {
         store.record_invocation(Some(campaign_id), "run", inv)?;

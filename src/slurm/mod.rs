@@ -78,47 +78,6 @@ impl Manifest {
     }
 }
 
-/// Jobs (by index into `costs`) for each of `tasks` tasks, balanced by cost:
-/// longest first onto the least loaded task (LPT, within 4/3 of the best).
-/// Ties go to the lower task, so the assignment is a function of the costs.
-pub fn assign(costs: &[f64], tasks: usize) -> Vec<Vec<usize>> {
-    let mut order: Vec<usize> = (0..costs.len()).collect();
-    order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]).then(a.cmp(&b)));
-    let mut load = vec![0.0f64; tasks.max(1)];
-    let mut out = vec![Vec::new(); tasks.max(1)];
-    for k in order {
-        let t = (0..load.len())
-            .min_by(|&a, &b| load[a].total_cmp(&load[b]).then(a.cmp(&b)))
-            .expect("one task");
-        load[t] += costs[k];
-        out[t].push(k);
-    }
-    out
-}
-
-/// The makespan of jobs of the given durations on `workers` workers, longest
-/// first (as `sweep run` and each array task order them).
-pub fn makespan(durations: &[f64], workers: usize) -> f64 {
-    let groups = assign(durations, workers);
-    groups
-        .iter()
-        .map(|g| g.iter().map(|&k| durations[k]).sum::<f64>())
-        .fold(0.0, f64::max)
-}
-
-/// The makespan of an array of `tasks` tasks of `cpus` workers each, all
-/// running at once: jobs balanced over tasks by duration, then each task's
-/// jobs longest first on its workers.
-pub fn array_makespan(durations: &[f64], tasks: usize, cpus: usize) -> f64 {
-    assign(durations, tasks)
-        .iter()
-        .map(|g| {
-            let d: Vec<f64> = g.iter().map(|&k| durations[k]).collect();
-            makespan(&d, cpus)
-        })
-        .fold(0.0, f64::max)
-}
-
 /// A Slurm time limit (`MM`, `MM:SS`, `HH:MM:SS`, `D-HH`, `D-HH:MM`,
 /// `D-HH:MM:SS`) in seconds.
 pub fn parse_time_limit(text: &str) -> Result<u64, String> {
@@ -475,26 +434,6 @@ pub fn unix_now() -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn lpt_balances_and_keeps_every_job_once() {
-        let costs = [5.0, 1.0, 4.0, 2.0, 3.0, 3.0];
-        let groups = assign(&costs, 3);
-        let mut all: Vec<usize> = groups.concat();
-        all.sort();
-        assert_eq!(all, vec![0, 1, 2, 3, 4, 5]);
-        let loads: Vec<f64> = groups
-            .iter()
-            .map(|g| g.iter().map(|&k| costs[k]).sum())
-            .collect();
-        // 18 over 3 tasks: LPT finds 6, 6, 6.
-        assert_eq!(loads, vec![6.0, 6.0, 6.0]);
-        assert_eq!(makespan(&costs, 3), 6.0);
-        assert_eq!(makespan(&costs, 1), 18.0);
-        // The longest job bounds any pool.
-        assert_eq!(makespan(&costs, 100), 5.0);
-        assert_eq!(array_makespan(&costs, 2, 2), 5.0);
-    }
 
     #[test]
     fn time_limits_parse_as_slurm_writes_them() {

@@ -13,6 +13,7 @@ use rusqlite_migration::{Migrations, M};
 
 pub mod analysis;
 pub mod compare;
+pub mod lock;
 pub mod lookup;
 pub mod query;
 pub mod report;
@@ -55,6 +56,9 @@ pub enum StoreError {
     },
     #[error("{path}: {message}")]
     Other { path: PathBuf, message: String },
+    /// Another process holds the database's lock (or the lock file cannot be made).
+    #[error(transparent)]
+    Lock(#[from] lock::LockError),
 }
 
 pub type Result<T> = std::result::Result<T, StoreError>;
@@ -161,6 +165,9 @@ pub struct RateProgress {
 pub struct Store {
     conn: Connection,
     path: PathBuf,
+    /// The database's lock, for a store that writes ([`Store::open_locked`]);
+    /// after the connection, so that it is released after the connection closes.
+    _lock: Option<lock::CampaignLock>,
 }
 
 fn now_sql() -> &'static str {
@@ -170,7 +177,28 @@ fn now_sql() -> &'static str {
 impl Store {
     /// Open (creating it and its folder if needed) for reading and writing:
     /// WAL, synchronous = NORMAL, foreign keys, migrations to the latest.
-    pub fn open(path: &Path) -> Result<Store> {
+    /// Open (or create) the database at `path` to write, under its lock
+    /// (`<db>.lock`, held as long as the store lives): the one way to a
+    /// read-write connection of a database that others may open too, so that
+    /// it has one writer. Fails with [`StoreError::Lock`] while another
+    /// process holds it.
+    pub fn open_locked(path: &Path) -> Result<Store> {
+        let held = lock::CampaignLock::acquire(path)?;
+        let mut store = Store::open(path)?;
+        store._lock = Some(held);
+        Ok(store)
+    }
+
+    /// The pid of the process writing to the database at `path`, if any (see
+    /// [`lock::holder`]): takes nothing, writes nothing.
+    pub fn writer(path: &Path) -> Option<String> {
+        lock::holder(path)
+    }
+
+    /// Open (or create) a database without its lock: only for a file no
+    /// other process can know of yet (a shard being seeded), and inside
+    /// [`Store::open_locked`].
+    pub(crate) fn open(path: &Path) -> Result<Store> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| StoreError::Other {
                 path: path.to_path_buf(),
@@ -206,6 +234,7 @@ impl Store {
         Ok(Store {
             conn,
             path: path.to_path_buf(),
+            _lock: None,
         })
     }
 
@@ -234,6 +263,7 @@ impl Store {
         Ok(Store {
             conn,
             path: path.to_path_buf(),
+            _lock: None,
         })
     }
 

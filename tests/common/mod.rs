@@ -61,3 +61,47 @@ pub fn apply_law_set(model: &mut ModelParams, set: &str) {
         other => panic!("unknown law set {other}"),
     }
 }
+
+/// Every backend of the pair kernel this CPU runs, named in the test's output
+/// (`--nocapture` shows it), after checking against the CPU's own feature
+/// flags that none which it could run is missing: a backend that detection
+/// dropped would otherwise go untested without a word.
+pub fn every_backend_of_this_cpu(test: &str) -> Vec<sweep::engine::lanes::Backend> {
+    use sweep::engine::lanes::Backend;
+    let backends = Backend::available();
+    let names: Vec<&str> = backends.iter().map(|b| b.name()).collect();
+    eprintln!("{test}: backends {}", names.join(", "));
+    let mut expected = vec![Backend::Portable];
+    #[cfg(target_arch = "x86_64")]
+    {
+        let has = |f: &str| match f {
+            "avx2" => std::is_x86_feature_detected!("avx2"),
+            "fma" => std::is_x86_feature_detected!("fma"),
+            "popcnt" => std::is_x86_feature_detected!("popcnt"),
+            "avx512f" => std::is_x86_feature_detected!("avx512f"),
+            "avx512vl" => std::is_x86_feature_detected!("avx512vl"),
+            "avx512bw" => std::is_x86_feature_detected!("avx512bw"),
+            "avx512dq" => std::is_x86_feature_detected!("avx512dq"),
+            _ => unreachable!(),
+        };
+        if ["avx2", "fma", "popcnt"].iter().all(|f| has(f)) {
+            expected.push(Backend::Avx2);
+        }
+        if ["avx512f", "avx512vl", "avx512bw", "avx512dq", "popcnt"]
+            .iter()
+            .all(|f| has(f))
+        {
+            expected.push(Backend::Avx512);
+        }
+    }
+    #[cfg(target_arch = "aarch64")]
+    expected.push(Backend::Neon);
+    expected.sort();
+    let mut found = backends.clone();
+    found.sort();
+    assert_eq!(
+        found, expected,
+        "{test}: the CPU's features call for these backends"
+    );
+    backends
+}

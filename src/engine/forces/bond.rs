@@ -9,24 +9,25 @@ use super::tangential::Tangential;
 use crate::engine::contact::bond::state;
 use crate::engine::lanes::Lanes;
 
-/// The bond masks of a chunk, one bit per pair.
-pub(super) struct Bonding {
+/// The bond masks of a chunk.
+pub(super) struct Bonding<L: Lanes> {
     /// Bonded this step (including the newly bonded).
-    pub bonded: u8,
+    pub bonded: L::M,
     /// Bonded this step for the first time.
-    pub newly: u8,
+    pub newly: L::M,
     /// Stored as broken (an ordinary contact until it separates).
-    pub broken: u8,
+    pub broken: L::M,
 }
 
-impl Bonding {
+impl<L: Lanes> Bonding<L> {
     /// Without the bond law.
     #[inline(always)]
-    pub fn none() -> Self {
+    pub unsafe fn none() -> Self {
+        let none = unsafe { L::mask(0) };
         Bonding {
-            bonded: 0,
-            newly: 0,
-            broken: 0,
+            bonded: none,
+            newly: none,
+            broken: none,
         }
     }
 }
@@ -39,7 +40,7 @@ pub(super) unsafe fn classify<L: Lanes, const FULL: bool>(
     src: &Sources,
     (q0, n): (usize, usize),
     g: &PairGeometry<L>,
-) -> Bonding {
+) -> Bonding<L> {
     unsafe {
         let eq = |v: u8| {
             if FULL {
@@ -52,12 +53,12 @@ pub(super) unsafe fn classify<L: Lanes, const FULL: bool>(
         let bonded = eq(state::BONDED);
         let broken = eq(state::BROKEN);
         let newly = if coef.bonds_form {
-            (free & L::ge(g.h, coef.zero)) & g.in_range
+            L::and(L::and(free, L::ge(g.h, coef.zero)), g.in_range)
         } else {
-            0
+            L::mask(0)
         };
         Bonding {
-            bonded: newly | (bonded & g.in_range),
+            bonded: L::or(newly, L::and(bonded, g.in_range)),
             newly,
             broken,
         }
@@ -82,7 +83,7 @@ pub(super) unsafe fn flexure_and_breakage<
     src: &Sources,
     (q0, n): (usize, usize),
     g: &PairGeometry<L>,
-    bonding: &Bonding,
+    bonding: &Bonding<L>,
     motion: &Motion<L>,
     (tension, a, a_e): (L::F, L::F, L::F),
     t: &Tangential<L>,
@@ -93,13 +94,13 @@ pub(super) unsafe fn flexure_and_breakage<
         let rotation = src.rotation.add(q0);
         let bond = src.bond.add(q0);
         let theta_stored = load::<L, FULL>(rotation, n);
-        if bonding.bonded == 0 {
+        if L::none(bonding.bonded) {
             // No bond in the chunk (the rule once a packing's bonds have
             // broken): what the general branch computes with every bond mask
             // clear, without the moment and the breakage test.
             store::<L, FULL>(rotation, L::keep(g.in_range, theta_stored), n);
-            let broken_out = (bonding.broken & g.in_range) & L::ge(g.h, coef.zero);
-            L::store_bytes_n(bond, 0, 0, broken_out, state::BROKEN, n);
+            let broken_out = L::and(L::and(bonding.broken, g.in_range), L::ge(g.h, coef.zero));
+            L::store_bytes_n(bond, L::mask(0), 0, broken_out, state::BROKEN, n);
             return (
                 L::add(friction_torque, coef.zero),
                 L::sub(friction_torque, coef.zero),
@@ -124,23 +125,27 @@ pub(super) unsafe fn flexure_and_breakage<
         let area = L::mul(L::mul(coef.pi, a_e), a_e);
         let normal = L::add(L::mul(tension, a_e), L::mul(coef.four, L::abs(m_elastic)));
         let shear = L::mul(L::mul(coef.two, L::abs(t.force)), a_e);
-        let broke = bonding.bonded
-            & L::gt(
+        let broke = L::and(
+            bonding.bonded,
+            L::gt(
                 L::max(normal, shear),
                 L::mul(L::mul(coef.bond_strength, area), a_e),
-            );
-        let survive = bonding.bonded & !broke;
-        totals.bonds += survive.count_ones();
+            ),
+        );
+        let survive = L::and_not(bonding.bonded, broke);
+        totals.bonds += L::count(survive);
         let theta_out = L::select(
             survive,
             theta,
-            L::keep(g.in_range & !bonding.bonded, theta_stored),
+            L::keep(L::and_not(g.in_range, bonding.bonded), theta_stored),
         );
         store::<L, FULL>(rotation, theta_out, n);
-        let broken_out =
-            (broke & g.touching) | ((bonding.broken & g.in_range) & L::ge(g.h, coef.zero));
+        let broken_out = L::or(
+            L::and(broke, g.touching),
+            L::and(L::and(bonding.broken, g.in_range), L::ge(g.h, coef.zero)),
+        );
         L::store_bytes_n(bond, survive, state::BONDED, broken_out, state::BROKEN, n);
-        if broke != 0 {
+        if !L::none(broke) {
             // ½ k_b h² + ½ k_r θ² + ½ c_m (a_e − a) ξ²: the tangential
             // spring's stiffness falls from c_m a_e to c_m a.
             let mut held = L::fma(

@@ -94,13 +94,13 @@ pub(super) unsafe fn indices<L: Lanes, const FULL: bool>(
     }
 }
 
-/// The mask of the lanes that hold pairs (all eight when `FULL`).
+/// `m` in the lanes that hold pairs: all eight when `FULL`, else the first `n`.
 #[inline(always)]
-pub(super) fn valid<const FULL: bool>(n: usize) -> u8 {
+pub(super) unsafe fn valid<L: Lanes, const FULL: bool>(m: L::M, n: usize) -> L::M {
     if FULL {
-        0xff
+        m
     } else {
-        ((1u16 << n) - 1) as u8
+        unsafe { L::and(m, L::mask(crate::engine::lanes::tail(n))) }
     }
 }
 
@@ -164,7 +164,7 @@ pub(super) unsafe fn geometry<L: Lanes, const H: bool, const FULL: bool>(
     src: &Sources,
     q0: usize,
     n: usize,
-    ring: &mut Ring,
+    ring: &mut Ring<L>,
     slot: usize,
 ) {
     unsafe {
@@ -173,10 +173,10 @@ pub(super) unsafe fn geometry<L: Lanes, const H: bool, const FULL: bool>(
         let ii = ISide::<L>::new::<FULL>(src.i, q0, ii, src.near_ascending, src.particles);
         let (dx, dy, r2) =
             separation::<L, FULL>(coef, src, (ii, jj), src.image_x, src.image_y, q0, n);
-        let in_range = L::lt(r2, coef.cutoff2) & valid::<FULL>(n);
+        let in_range = valid::<L, FULL>(L::lt(r2, coef.cutoff2), n);
         let r = L::sqrt(r2);
         let h = L::sub(coef.one, r);
-        let touching = L::gt(h, coef.zero) & in_range;
+        let touching = L::and(L::gt(h, coef.zero), in_range);
         let (inv_r, attraction) = if H {
             hamaker::<L>(coef, r)
         } else {
@@ -205,7 +205,7 @@ pub(super) unsafe fn hamaker<L: Lanes>(coef: &LaneCoefficients<L>, r: L::F) -> (
         let apart = L::gt(r, coef.hamaker_min_distance);
         // Closer than d + δ₀ (every touching pair) D is that of d + δ₀: the
         // same operations on the same value, done once per step.
-        let den = if apart == 0 {
+        let den = if L::none(apart) {
             coef.hamaker_denominator_at_min
         } else {
             hamaker_denominator::<L>(L::select(apart, r, coef.hamaker_min_distance))

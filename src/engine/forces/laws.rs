@@ -24,13 +24,13 @@ pub(super) struct PairGeometry<L: Lanes> {
     /// Hamaker attraction f_a.
     pub attraction: L::F,
     /// Lanes in range of any law, lanes that overlap.
-    pub in_range: u8,
-    pub touching: u8,
+    pub in_range: L::M,
+    pub touching: L::M,
 }
 
 impl<L: Lanes> PairGeometry<L> {
     #[inline(always)]
-    unsafe fn read(ring: &Ring, slot: usize) -> Self {
+    unsafe fn read(ring: &Ring<L>, slot: usize) -> Self {
         unsafe {
             let dx = L::load(ring.dx.as_ptr().add(slot));
             let dy = L::load(ring.dy.as_ptr().add(slot));
@@ -75,7 +75,7 @@ pub(super) unsafe fn laws<
     coef: &LaneCoefficients<L>,
     src: &Sources,
     (q0, n): (usize, usize),
-    ring: &Ring,
+    ring: &Ring<L>,
     slot: usize,
     out: &mut PairOut,
     totals: &mut Totals<L>,
@@ -92,11 +92,11 @@ pub(super) unsafe fn laws<
             Bonding::none()
         };
         let contact = if B {
-            g.touching | bonding.bonded
+            L::or(g.touching, bonding.bonded)
         } else {
             g.touching
         };
-        totals.contacts += contact.count_ones();
+        totals.contacts += L::count(contact);
         totals.max_overlap = L::max(L::keep(g.touching, g.h), totals.max_overlap);
 
         // Relative velocity and spins (only the laws that use them).

@@ -160,22 +160,13 @@ pub fn compute_on(
         .all(|&m| m == np),
         "pair arrays of unequal length"
     );
-    // The lanes gather by index without bounds checks: every index is checked
-    // here (a vectorised max, in the backend's instruction set).
-    let largest = pipeline::largest(&pairs.i)
-        .max(pipeline::largest(&pairs.j))
-        .max(pipeline::largest(&pairs.far.i))
-        .max(pipeline::largest(&pairs.far.j));
+    // The lanes gather by index without bounds checks: the kernel checks
+    // every index before it reads (`pipeline::evaluate`, in the backend's
+    // instruction set).
     assert!(
-        np + pairs.far.len() == 0 || (largest as usize) < n,
-        "pair list names particle {largest}, there are {n}"
+        backend.supported(),
+        "the {backend} backend asked for on a CPU without it"
     );
-    if backend == Backend::Avx512 {
-        assert!(
-            Backend::detect() == Backend::Avx512,
-            "AVX-512 backend asked for on a CPU without it"
-        );
-    }
     let l = c.laws;
     let step = Step { c, pair: *step };
     macro_rules! dispatch {
@@ -221,9 +212,9 @@ fn run<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool
     loads: &mut Loads,
 ) -> PairStats {
     match backend {
-        // SAFETY: `compute_on` checked the lengths of every array and that
-        // every index of the lists is below the particle count; the FMA
-        // instance runs only on a CPU that has FMA.
+        // SAFETY: `compute_on` checked the lengths of every array (the
+        // kernel checks the indices); the FMA instance runs only on a CPU
+        // that has FMA.
         Backend::Portable => unsafe {
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("fma") {
@@ -234,10 +225,19 @@ fn run<const E: bool, const V: bool, const F: bool, const H: bool, const B: bool
             pipeline::evaluate::<Portable, E, V, F, H, B>(step, kin, pairs, loads)
         },
         #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above, and `compute_on` checked that the CPU has AVX2 and FMA.
+        Backend::Avx2 => unsafe { kernel_avx2::<E, V, F, H, B>(step, kin, pairs, loads) },
+        #[cfg(target_arch = "x86_64")]
         // SAFETY: as above, and `compute_on` checked that the CPU has AVX-512.
         Backend::Avx512 => unsafe { kernel_avx512::<E, V, F, H, B>(step, kin, pairs, loads) },
-        #[cfg(not(target_arch = "x86_64"))]
-        Backend::Avx512 => unreachable!("no AVX-512 off x86_64"),
+        #[cfg(target_arch = "aarch64")]
+        // SAFETY: as above; NEON is part of the aarch64 baseline.
+        Backend::Neon => unsafe {
+            pipeline::evaluate::<lanes::Neon, E, V, F, H, B>(step, kin, pairs, loads)
+        },
+        // `compute_on` checked that the CPU supports the backend.
+        #[allow(unreachable_patterns)]
+        _ => unreachable!("{backend} is not a backend of this architecture"),
     }
 }
 
@@ -262,7 +262,13 @@ kernel_with!(
     /// The AVX-512 lanes.
     kernel_avx512,
     lanes::Avx512,
-    "avx512f,avx512vl,avx512bw,avx512dq"
+    "avx512f,avx512vl,avx512bw,avx512dq,popcnt"
+);
+kernel_with!(
+    /// The AVX2 lanes (two 256-bit halves per vector) with FMA.
+    kernel_avx2,
+    lanes::Avx2,
+    "avx2,fma,popcnt"
 );
 kernel_with!(
     /// The portable lanes with the CPU's fused multiply-add (every x86-64

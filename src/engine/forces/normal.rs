@@ -29,7 +29,7 @@ pub(super) unsafe fn normal<
 >(
     coef: &LaneCoefficients<L>,
     g: &PairGeometry<L>,
-    bonding: &Bonding,
+    bonding: &Bonding<L>,
     h_rate: L::F,
     totals: &mut Totals<L>,
 ) -> Normal<L> {
@@ -66,7 +66,7 @@ pub(super) unsafe fn normal<
         }
         let mut tension = coef.zero;
         if B {
-            let stretched = bonding.bonded & L::lt(g.h, coef.zero);
+            let stretched = L::and(bonding.bonded, L::lt(g.h, coef.zero));
             tension = L::keep(stretched, L::mul(coef.neg_tension_stiffness, g.h));
             total = L::sub(total, tension);
             if V {

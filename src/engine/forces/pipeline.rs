@@ -56,7 +56,7 @@ pub(super) struct PairOut {
 }
 
 /// Geometry of the ring's chunks, in list order (the pipeline's first stage).
-pub(super) struct Ring {
+pub(super) struct Ring<L: Lanes> {
     pub dx: [f64; RING],
     pub dy: [f64; RING],
     pub r: [f64; RING],
@@ -67,9 +67,9 @@ pub(super) struct Ring {
     pub sqrt_h: [f64; RING],
     /// Hamaker attraction f_a (0 beyond its cutoff or without the law).
     pub attraction: [f64; RING],
-    /// In range / touching, one bit per pair, a byte per chunk.
-    pub in_range: [u8; RING / WIDTH],
-    pub touching: [u8; RING / WIDTH],
+    /// In range / touching, a mask per chunk.
+    pub in_range: [L::M; RING / WIDTH],
+    pub touching: [L::M; RING / WIDTH],
 }
 
 /// Whether `v` never decreases (written so that it vectorises).
@@ -82,7 +82,7 @@ fn ascending(v: &[u32]) -> bool {
 
 /// The largest of `v` (0 if empty), written so that it vectorises.
 #[inline(always)]
-pub(super) fn largest(v: &[u32]) -> u32 {
+fn largest(v: &[u32]) -> u32 {
     let mut m = [0u32; 16];
     let mut chunks = v.chunks_exact(16);
     for c in &mut chunks {
@@ -96,9 +96,12 @@ pub(super) fn largest(v: &[u32]) -> u32 {
 
 /// Every pair force of the lists, summed into `loads`.
 ///
+/// # Panics
+/// If a pair names a particle that does not exist (checked before any read).
+///
 /// # Safety
 /// `compute_on`'s checks: every array as long as its list or the particle
-/// count, every index below the particle count; the lanes' CPU features.
+/// count; the lanes' CPU features.
 #[inline(always)]
 pub(super) unsafe fn evaluate<
     L: Lanes,
@@ -114,8 +117,18 @@ pub(super) unsafe fn evaluate<
     loads: &mut Loads,
 ) -> PairStats {
     let n = kin.x.len();
-    let sums = loads.sums.reset(n);
     let np = pairs.len();
+    // Every index below the particle count, before anything reads by one (a
+    // vectorised max in the backend's instruction set).
+    let largest = largest(&pairs.i)
+        .max(largest(&pairs.j))
+        .max(largest(&pairs.far.i))
+        .max(largest(&pairs.far.j));
+    assert!(
+        np + pairs.far.len() == 0 || (largest as usize) < n,
+        "pair list names particle {largest}, there are {n}"
+    );
+    let sums = loads.sums.reset(n);
     let src = Sources {
         x: kin.x.as_ptr(),
         y: kin.y.as_ptr(),
@@ -139,7 +152,8 @@ pub(super) unsafe fn evaluate<
         record: [Record::default(); RING],
         force: [Force::default(); RING],
     };
-    let mut ring = Ring {
+    let none = unsafe { L::mask(0) };
+    let mut ring = Ring::<L> {
         dx: [0.0; RING],
         dy: [0.0; RING],
         r: [0.0; RING],
@@ -147,8 +161,8 @@ pub(super) unsafe fn evaluate<
         h: [0.0; RING],
         sqrt_h: [0.0; RING],
         attraction: [0.0; RING],
-        in_range: [0; RING / WIDTH],
-        touching: [0; RING / WIDTH],
+        in_range: [none; RING / WIDTH],
+        touching: [none; RING / WIDTH],
     };
     let (pi, pj) = (&pairs.i[..np], &pairs.j[..np]);
 
@@ -271,7 +285,7 @@ unsafe fn attraction<L: Lanes, const FULL: bool>(
             q0,
             n,
         );
-        let in_range = L::lt(r2, coef.cutoff2) & valid::<FULL>(n);
+        let in_range = valid::<L, FULL>(L::lt(r2, coef.cutoff2), n);
         let r = L::sqrt(r2);
         let (inv_r, fa) = geometry::hamaker::<L>(coef, r);
         let f_normal = L::sub(coef.zero, fa);

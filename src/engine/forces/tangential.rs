@@ -30,7 +30,7 @@ pub(super) unsafe fn tangential<
     src: &Sources,
     (q0, n): (usize, usize),
     g: &PairGeometry<L>,
-    (bonding, contact): (&Bonding, u8),
+    (bonding, contact): (&Bonding<L>, L::M),
     motion: &Motion<L>,
     (elastic_normal, a, a_e): (L::F, L::F, L::F),
     totals: &mut Totals<L>,
@@ -55,7 +55,8 @@ pub(super) unsafe fn tangential<
         let xi_trial = L::fma(xi_rate, coef.dt, load::<L, FULL>(src.tangential.add(q0), n));
         let spring = L::mul(stiffness, xi_trial);
         let slide = L::gt(L::abs(spring), limit);
-        totals.sliding += (slide & contact).count_ones();
+        let sliding = L::and(slide, contact);
+        totals.sliding += L::count(sliding);
         // Cut back to |c_m a ξ| = μ f_e: ξ = μ f_e/(c_m a), in closed form.
         let cut = if E {
             L::mul(
@@ -82,7 +83,6 @@ pub(super) unsafe fn tangential<
 
         // What the step took: the limit force over the slip |ξ_trial| − cut
         // where sliding, the dashpot's A k_t ξ̇² where sticking.
-        let sliding = slide & contact;
         totals.slip = L::add(
             totals.slip,
             L::keep(sliding, L::mul(limit, L::sub(L::abs(xi_trial), cut))),
@@ -91,7 +91,7 @@ pub(super) unsafe fn tangential<
             let dashpot = L::mul(L::mul(stiffness, coef.viscous_time), xi_rate);
             totals.viscous_power = L::add(
                 totals.viscous_power,
-                L::keep(contact & !slide, L::mul(dashpot, xi_rate)),
+                L::keep(L::and_not(contact, slide), L::mul(dashpot, xi_rate)),
             );
         }
         Tangential {

@@ -1,5 +1,7 @@
-//! One writer per database: an exclusive OS lock on `<db>.lock`, held for the
-//! whole run and released by the OS when the process ends, even by SIGKILL.
+//! One writer per database: an exclusive OS lock on `<db>.lock`, taken by
+//! [`super::Store::open_locked`] before the read-write connection opens, held
+//! as long as that store lives, and released by the OS when the process
+//! ends, even by SIGKILL.
 
 use std::fs::{File, OpenOptions};
 use std::path::{Path, PathBuf};
@@ -27,26 +29,27 @@ fn lock_path(db: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
-impl CampaignLock {
-    /// The pid of the process that holds the database's lock (a running
-    /// `sweep run`), if any. Takes nothing and writes nothing: a shared lock
-    /// is tried and dropped.
-    pub fn holder(db: &Path) -> Option<String> {
-        let path = lock_path(db);
-        let file = File::open(&path).ok()?;
-        match file.try_lock_shared() {
-            Ok(()) => None,
-            Err(std::fs::TryLockError::WouldBlock) => Some(
-                std::fs::read_to_string(&path)
-                    .unwrap_or_default()
-                    .trim()
-                    .to_string(),
-            ),
-            Err(std::fs::TryLockError::Error(_)) => None,
-        }
+/// The pid of the process that holds the database's lock (a running
+/// `sweep run`), if any. Takes nothing and writes nothing: a shared lock is
+/// tried and dropped.
+pub fn holder(db: &Path) -> Option<String> {
+    let path = lock_path(db);
+    let file = File::open(&path).ok()?;
+    match file.try_lock_shared() {
+        Ok(()) => None,
+        Err(std::fs::TryLockError::WouldBlock) => Some(
+            std::fs::read_to_string(&path)
+                .unwrap_or_default()
+                .trim()
+                .to_string(),
+        ),
+        Err(std::fs::TryLockError::Error(_)) => None,
     }
+}
 
-    pub fn acquire(db: &Path) -> Result<CampaignLock, LockError> {
+impl CampaignLock {
+    /// Take the database's lock, or say who holds it.
+    pub(super) fn acquire(db: &Path) -> Result<CampaignLock, LockError> {
         let path = lock_path(db);
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| LockError::Io {
