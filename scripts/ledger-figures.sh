@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The energy ledger's figures of issue 15 (README "Numerical stability"):
+# The energy ledger's figures of issue 15 (docs/stability.md):
 #   1. how the imbalance scales with dt over a whole compression (N = 300,
 #      v1's physical rate at every dt, 0.5 -> 0.95, 0.2 ns before, 1 ns after),
 #      with the study's laws and without friction (no stiffening term);

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Markdown tables of a campaign's last `sweep compare`, for the README:
+# Markdown tables of a campaign's last `sweep compare`, for docs/trade.md:
 #   scripts/trade-tables.sh DB [OBSERVABLE...]
 # One row per variant and rate: for each observable, the relative difference
 # from the reference ± its standard error (%) and the verdict (E equivalent,

@@ -304,3 +304,211 @@ fn the_engine_touches_no_io_clock_threads_environment_or_sql() {
         .collect();
     assert!(found.is_empty(), "the engine reaches out: {found:?}");
 }
+
+// The commands the README and the chapters under docs/ quote, parsed by the
+// program's own command line.
+
+/// The fenced code blocks whose lines are commands: no info string or a
+/// shell's. Usage synopses (`[--db PATH]`, `a|b`) and program output are in
+/// ```` ```text ```` blocks, data in ```` ```json ```` and the like: skipped.
+const SHELL_BLOCKS: &[&str] = &["", "sh", "bash", "shell", "console"];
+
+/// `cargo run --release -- ARGS` in the docs is `sweep ARGS`.
+const CARGO_RUN: &str = "cargo run --release --";
+
+/// README.md and every `docs/*.md`, relative to the crate root.
+fn doc_files() -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir(root().join("docs"))
+        .expect("docs is readable")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "md"))
+        .map(|p| format!("docs/{}", p.file_name().expect("a name").to_string_lossy()))
+        .collect();
+    files.sort();
+    files.insert(0, "README.md".into());
+    files
+}
+
+/// The words of one shell command, or `None` while a quote or a trailing
+/// backslash asks for the next line. Simple quotes as sh reads them ('…'
+/// literal, "…" with \" and \\), a `#` at the start of a word ends the line,
+/// and the command ends at the first `|`, `>`, `<`, `&` or `;` outside quotes
+/// (with a file-descriptor number before a redirection: `2>&1`).
+fn shell_words(text: &str) -> Option<Vec<String>> {
+    let mut words = Vec::new();
+    let mut word = String::new();
+    let mut in_word = false;
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '\'' => {
+                in_word = true;
+                loop {
+                    match chars.next()? {
+                        '\'' => break,
+                        q => word.push(q),
+                    }
+                }
+            }
+            '"' => {
+                in_word = true;
+                loop {
+                    match chars.next()? {
+                        '"' => break,
+                        '\\' if matches!(chars.peek(), Some('"' | '\\')) => {
+                            word.push(chars.next()?);
+                        }
+                        q => word.push(q),
+                    }
+                }
+            }
+            '\\' => match chars.next()? {
+                '\n' => {}
+                escaped => {
+                    in_word = true;
+                    word.push(escaped);
+                }
+            },
+            '#' if !in_word => break,
+            '|' | '>' | '<' | '&' | ';' => {
+                if c == '>' && in_word && word.chars().all(|d| d.is_ascii_digit()) {
+                    in_word = false;
+                    word.clear();
+                }
+                break;
+            }
+            c if c.is_whitespace() => {
+                if in_word {
+                    words.push(std::mem::take(&mut word));
+                    in_word = false;
+                }
+            }
+            c => {
+                in_word = true;
+                word.push(c);
+            }
+        }
+    }
+    if in_word {
+        words.push(word);
+    }
+    Some(words)
+}
+
+/// Every `sweep …` command (and `cargo run --release -- …`, as `sweep …`)
+/// quoted in a shell block of a Markdown text, after an optional `$ `
+/// prompt: its 1-based line and its words, the program's name first. A
+/// command continues onto the next lines while a quote is open or a line
+/// ends with a backslash.
+fn quoted_commands(file: &str, markdown: &str) -> Vec<(usize, Vec<String>)> {
+    let lines: Vec<&str> = markdown.lines().collect();
+    let mut found = Vec::new();
+    let mut block: Option<&str> = None;
+    let mut k = 0;
+    while k < lines.len() {
+        let line = lines[k].trim();
+        k += 1;
+        if let Some(info) = line.strip_prefix("```") {
+            block = match block {
+                Some(_) => None,
+                None => Some(info.split_whitespace().next().unwrap_or("")),
+            };
+            continue;
+        }
+        if !block.is_some_and(|b| SHELL_BLOCKS.contains(&b)) {
+            continue;
+        }
+        let command = line.strip_prefix("$ ").unwrap_or(line);
+        let args = if let Some(rest) = command.strip_prefix(CARGO_RUN) {
+            rest
+        } else if let Some(rest) = command.strip_prefix("sweep") {
+            rest
+        } else {
+            continue;
+        };
+        if !(args.is_empty() || args.starts_with(char::is_whitespace)) {
+            continue; // `sweeps/…`, `sweep-head`: not the program
+        }
+        let start = k;
+        let mut text = format!("sweep{args}");
+        let words = loop {
+            if let Some(words) = shell_words(&text) {
+                break words;
+            }
+            match lines.get(k) {
+                Some(next) if !next.trim_start().starts_with("```") => {
+                    text.push('\n');
+                    text.push_str(next);
+                    k += 1;
+                }
+                _ => panic!("{file}:{start}: a quote opened in `{text}` is never closed"),
+            }
+        };
+        found.push((start, words));
+    }
+    found
+}
+
+#[test]
+fn the_docs_scan_reads_commands_as_a_shell_would() {
+    let doc = "```sh\n$ sweep run sweeps/a.json --db 'x y.sqlite'  # it's a comment\n\
+               cargo run --release -- status 2>&1 | head\nsweeps/a.json\n\
+               sweep query \"SELECT 1\n  AS \\\"one\\\"\" --format csv > out.csv\n\
+               sweep plot \\\n  --out figs && ls\n```\n\
+               ```text\nsweep plan SPEC [--db PATH]\n```\n\
+               ```json\n{\"sweep\": 1}\n```\n";
+    let found = quoted_commands("test.md", doc);
+    let want: Vec<(usize, Vec<&str>)> = vec![
+        (
+            2,
+            vec!["sweep", "run", "sweeps/a.json", "--db", "x y.sqlite"],
+        ),
+        (3, vec!["sweep", "status"]),
+        (
+            5,
+            vec![
+                "sweep",
+                "query",
+                "SELECT 1\n  AS \"one\"",
+                "--format",
+                "csv",
+            ],
+        ),
+        (7, vec!["sweep", "plot", "--out", "figs"]),
+    ];
+    let got: Vec<(usize, Vec<&str>)> = found
+        .iter()
+        .map(|(line, words)| (*line, words.iter().map(String::as_str).collect()))
+        .collect();
+    assert_eq!(got, want);
+}
+
+#[test]
+fn every_command_the_docs_quote_parses() {
+    use clap::Parser;
+    let mut checked = 0;
+    let mut wrong = Vec::new();
+    for file in doc_files() {
+        let text = std::fs::read_to_string(root().join(&file)).expect("doc is readable");
+        for (line, words) in quoted_commands(&file, &text) {
+            checked += 1;
+            if let Err(e) = sweep::cli::Cli::try_parse_from(&words) {
+                use clap::error::ErrorKind;
+                if !matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                    wrong.push(format!("{file}:{line}: {}\n{e}", words.join(" ")));
+                }
+            }
+        }
+    }
+    println!("checked {checked} quoted command lines");
+    assert!(
+        wrong.is_empty(),
+        "commands quoted in the docs that `sweep` does not parse (fix the doc or the command; \
+         a usage synopsis or an output goes in a ```text block):\n\n{}",
+        wrong.join("\n")
+    );
+    assert!(
+        checked >= 20,
+        "the scan found only {checked} commands in the docs"
+    );
+}

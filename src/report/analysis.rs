@@ -8,7 +8,7 @@ use super::{variant_name, Applies, Page, SECTIONS};
 use crate::analysis::relaxation::RelaxationModel;
 use crate::analysis::{AnalysisReport, RateLaw};
 
-/// The convention, as `sweep analyze` and the README state it.
+/// The convention, as `sweep analyze` and docs/analysis.md state it.
 pub const CONVENTION: &str = "Uncertainties are 1σ, written value ± fit [bootstrap]: the fit's own \
      (from its covariance, exact for independent errors) and, in brackets, the bootstrap over seeds \
      (resamples of the jobs of each rate, seeded and reproducible), which also captures the correlation \

@@ -45,7 +45,7 @@ const NOTE_PX: u32 = 18;
 /// Font size of a message in the middle of a chart (why it is empty), pixels.
 const MESSAGE_PX: u32 = 22;
 /// Colour of what is missing and why (notes and messages in a chart): the
-/// README reserves red for that.
+/// figures reserve red for that.
 const MISSING_COLOR: RGBColor = RGBColor(170, 20, 20);
 /// Colour of the explanatory notes (what is drawn, and how).
 const NOTE_COLOR: RGBColor = RGBColor(70, 70, 70);
