@@ -14,6 +14,8 @@ pub(super) struct Sources {
     pub vx: *const f64,
     pub vy: *const f64,
     pub omega: *const f64,
+    /// (x, y, v_x, v_y) of every particle, records of four ([`super::pipeline::Packed`]).
+    pub packed: *const f64,
     /// The near list: i, j, the images of j, and the history (ξ, bond state, θ_r).
     pub i: *const u32,
     pub j: *const u32,
@@ -31,9 +33,11 @@ pub(super) struct Sources {
 
 /// Where a chunk's i-side values come from. The lists run in ascending i
 /// (the neighbour search builds them so; the kernel checks it), so the i of
-/// eight consecutive pairs usually lie within sixteen particles: they are
-/// then read as a window (two loads and a permute) in place of a gather.
-/// The same values either way, so the same bits.
+/// eight consecutive pairs usually lie within sixteen particles: on lanes
+/// where that is cheaper ([`Lanes::WINDOW`]) they are then read as a window
+/// (two loads and a permute) in place of a gather; elsewhere (x, y) and
+/// (v_x, v_y) come in pairs from the packed records. The same values either
+/// way, so the same bits.
 #[derive(Clone, Copy)]
 pub(super) struct ISide<L: Lanes> {
     ii: L::I,
@@ -53,13 +57,29 @@ impl<L: Lanes> ISide<L> {
         particles: usize,
     ) -> Self {
         let mut window = None;
-        if FULL && ascending {
+        if L::WINDOW && FULL && ascending {
             let (first, last) = unsafe { (*pi.add(q0), *pi.add(q0 + WIDTH - 1)) };
             if last.wrapping_sub(first) < 16 && first as usize + 16 <= particles {
                 window = Some((first as usize, unsafe { L::window_index(ii, first) }));
             }
         }
         ISide { ii, window }
+    }
+
+    /// `(a[i], b[i])` in every lane, from the arrays `a` and `b` or from the
+    /// packed records at `packed` (the pair of `a` and `b` there).
+    #[inline(always)]
+    pub unsafe fn fetch_pair(
+        &self,
+        (a, b): (*const f64, *const f64),
+        packed: *const f64,
+    ) -> (L::F, L::F) {
+        unsafe {
+            match self.window {
+                Some((first, w)) => (L::window(a.add(first), w), L::window(b.add(first), w)),
+                None => L::gather_pair(packed, self.ii),
+            }
+        }
     }
 
     /// `base[i]` in every lane.
@@ -142,15 +162,17 @@ pub(super) unsafe fn separation<L: Lanes, const FULL: bool>(
     n: usize,
 ) -> (L::F, L::F, L::F) {
     unsafe {
+        let (xj, yj) = L::gather_pair(src.packed, jj);
+        let (xi, yi) = ii.fetch_pair((src.x, src.y), src.packed);
         let dx = L::fma(
             load::<L, FULL>(image_x.add(q0), n),
             coef.side,
-            L::sub(L::gather(src.x, jj), ii.fetch(src.x)),
+            L::sub(xj, xi),
         );
         let dy = L::fma(
             load::<L, FULL>(image_y.add(q0), n),
             coef.side,
-            L::sub(L::gather(src.y, jj), ii.fetch(src.y)),
+            L::sub(yj, yi),
         );
         (dx, dy, L::fma(dx, dx, L::mul(dy, dy)))
     }

@@ -101,8 +101,10 @@ pub(super) unsafe fn laws<
 
         // Relative velocity and spins (only the laws that use them).
         let motion = if V || F || B {
-            let dvx = L::sub(L::gather(src.vx, jj), ii.fetch(src.vx));
-            let dvy = L::sub(L::gather(src.vy, jj), ii.fetch(src.vy));
+            let (vxj, vyj) = L::gather_pair(src.packed.add(2), jj);
+            let (vxi, vyi) = ii.fetch_pair((src.vx, src.vy), src.packed.add(2));
+            let dvx = L::sub(vxj, vxi);
+            let dvy = L::sub(vyj, vyi);
             let (omega_i, omega_j) = if F || B {
                 (ii.fetch(src.omega), L::gather(src.omega, jj))
             } else {

@@ -25,23 +25,44 @@ pub(super) struct Record([f64; 4]);
 #[repr(C, align(16))]
 pub(super) struct Force([f64; 2]);
 
-/// The per-particle sums of the pair forces, one record per particle. The
-/// simulation keeps one between steps, so that a step allocates nothing.
+/// A particle's (x, y, v_x, v_y), one 32-byte record, so that a lane reads
+/// a pair of them with one 16-byte load ([`Lanes::gather_pair`]).
+#[derive(Clone, Copy, Default)]
+#[repr(C, align(32))]
+pub(super) struct Packed([f64; 4]);
+
+/// The per-particle sums of the pair forces, one record per particle, and
+/// the packed kinematics the kernel gathers from. The simulation keeps one
+/// between steps, so that a step allocates nothing.
 #[derive(Clone, Default)]
-pub struct ParticleSums(Vec<Record>);
+pub struct ParticleSums {
+    sums: Vec<Record>,
+    packed: Vec<Packed>,
+}
 
 impl std::fmt::Debug for ParticleSums {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "ParticleSums({} particles)", self.0.len())
+        write!(f, "ParticleSums({} particles)", self.sums.len())
     }
 }
 
 impl ParticleSums {
-    /// Zeroed records for `n` particles (allocating only when `n` grows).
-    fn reset(&mut self, n: usize) -> &mut [Record] {
-        self.0.clear();
-        self.0.resize(n, Record::default());
-        &mut self.0
+    /// Zeroed records for the `n` particles of `kin`, and their packed
+    /// kinematics (allocating only when `n` grows).
+    fn reset(&mut self, kin: &Kinematics) -> (&mut [Record], &[Packed]) {
+        let n = kin.x.len();
+        self.sums.clear();
+        self.sums.resize(n, Record::default());
+        self.packed.clear();
+        self.packed.extend(
+            kin.x[..n]
+                .iter()
+                .zip(&kin.y[..n])
+                .zip(&kin.vx[..n])
+                .zip(&kin.vy[..n])
+                .map(|(((&x, &y), &vx), &vy)| Packed([x, y, vx, vy])),
+        );
+        (&mut self.sums, &self.packed)
     }
 }
 
@@ -128,13 +149,14 @@ pub(super) unsafe fn evaluate<
         np + pairs.far.len() == 0 || (largest as usize) < n,
         "pair list names particle {largest}, there are {n}"
     );
-    let sums = loads.sums.reset(n);
+    let (sums, packed) = loads.sums.reset(kin);
     let src = Sources {
         x: kin.x.as_ptr(),
         y: kin.y.as_ptr(),
         vx: kin.vx.as_ptr(),
         vy: kin.vy.as_ptr(),
         omega: kin.omega.as_ptr(),
+        packed: packed.as_ptr().cast(),
         i: pairs.i.as_ptr(),
         j: pairs.j.as_ptr(),
         image_x: pairs.image_x.as_ptr(),

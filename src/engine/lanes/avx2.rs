@@ -138,6 +138,19 @@ unsafe fn load4(base: *const f64, i: [u32; 4]) -> __m256d {
     }
 }
 
+/// `(base[4 i], base[4 i + 1])` for four indices: the 16-byte records of
+/// lanes 0 and 2 in one register, of lanes 1 and 3 in another, unpacked.
+#[inline]
+#[target_feature(enable = "avx2,fma,popcnt")]
+unsafe fn pair4(base: *const f64, i: [u32; 4]) -> (__m256d, __m256d) {
+    unsafe {
+        let at = |l: usize| _mm_loadu_pd(base.add(4 * i[l] as usize));
+        let even = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(0)), at(2));
+        let odd = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(at(1)), at(3));
+        (_mm256_unpacklo_pd(even, odd), _mm256_unpackhi_pd(even, odd))
+    }
+}
+
 /// Apply an operation to both halves.
 macro_rules! halves {
     (|$($a:ident),+| $e:expr) => {
@@ -206,6 +219,16 @@ unsafe impl Lanes for Avx2 {
             )
         }
     }
+    #[inline]
+    #[target_feature(enable = "avx2,fma,popcnt")]
+    unsafe fn gather_pair(base: *const f64, idx: Self::I) -> (Self::F, Self::F) {
+        unsafe {
+            let (x0, y0) = pair4(base, [idx[0], idx[1], idx[2], idx[3]]);
+            let (x1, y1) = pair4(base, [idx[4], idx[5], idx[6], idx[7]]);
+            (F2(x0, x1), F2(y0, y1))
+        }
+    }
+    const WINDOW: bool = false;
     #[inline]
     #[target_feature(enable = "avx2,fma,popcnt")]
     unsafe fn window_index(idx: Self::I, origin: u32) -> Self::W {

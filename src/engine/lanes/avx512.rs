@@ -96,6 +96,33 @@ unsafe impl Lanes for Avx512 {
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
+    unsafe fn gather_pair(base: *const f64, idx: Self::I) -> (Self::F, Self::F) {
+        // (x_l, y_l) of the even lanes in one register, of the odd ones in
+        // another; unpacking them by 128-bit lane gives x and y in order.
+        unsafe {
+            let mut i = [0u32; WIDTH];
+            _mm256_storeu_si256(i.as_mut_ptr() as *mut __m256i, idx);
+            let at = |l: usize| _mm_loadu_pd(base.add(4 * i[l] as usize));
+            let even = _mm512_insertf64x2::<3>(
+                _mm512_insertf64x2::<2>(
+                    _mm512_insertf64x2::<1>(_mm512_castpd128_pd512(at(0)), at(2)),
+                    at(4),
+                ),
+                at(6),
+            );
+            let odd = _mm512_insertf64x2::<3>(
+                _mm512_insertf64x2::<2>(
+                    _mm512_insertf64x2::<1>(_mm512_castpd128_pd512(at(1)), at(3)),
+                    at(5),
+                ),
+                at(7),
+            );
+            (_mm512_unpacklo_pd(even, odd), _mm512_unpackhi_pd(even, odd))
+        }
+    }
+    const WINDOW: bool = true;
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq")]
     unsafe fn window_index(idx: Self::I, origin: u32) -> Self::W {
         _mm512_cvtepu32_epi64(_mm256_sub_epi32(idx, _mm256_set1_epi32(origin as i32)))
     }

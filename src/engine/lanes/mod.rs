@@ -210,6 +210,14 @@ pub unsafe trait Lanes {
     /// Indices relative to `origin`, for [`Lanes::window`]: `idx[l] − origin`
     /// (only the low four bits are used there).
     unsafe fn window_index(idx: Self::I, origin: u32) -> Self::W;
+    /// `(base[4 idx[l]], base[4 idx[l] + 1])` in every lane: two neighbouring
+    /// values of records of four (the packed x, y, v_x, v_y of the kernel),
+    /// what two [`Lanes::gather`]s of strided arrays give, with one load of
+    /// 16 bytes per lane.
+    unsafe fn gather_pair(base: *const f64, idx: Self::I) -> (Self::F, Self::F);
+    /// Whether [`Lanes::window`] is cheaper than gathering (two loads and a
+    /// permute on AVX-512; elsewhere it would be a gather of its own).
+    const WINDOW: bool;
     /// `base[w[l] mod 16]` in every lane, from the sixteen f64s at `base`,
     /// all of which must be readable: what [`Lanes::gather`] gives at
     /// `base − origin` for indices in `origin .. origin + 16`, with two loads

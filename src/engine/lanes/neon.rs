@@ -122,6 +122,19 @@ unsafe impl Lanes for Neon {
         }
     }
     #[inline(always)]
+    unsafe fn gather_pair(base: *const f64, idx: Self::I) -> (Self::F, Self::F) {
+        unsafe {
+            let at = |l: usize| vld1q_f64(base.add(4 * idx[l] as usize));
+            let (mut a, mut b) = ([vdupq_n_f64(0.0); 4], [vdupq_n_f64(0.0); 4]);
+            for q in 0..4 {
+                let (even, odd) = (at(2 * q), at(2 * q + 1));
+                (a[q], b[q]) = (vzip1q_f64(even, odd), vzip2q_f64(even, odd));
+            }
+            (F4(a), F4(b))
+        }
+    }
+    const WINDOW: bool = false;
+    #[inline(always)]
     unsafe fn window_index(idx: Self::I, origin: u32) -> Self::W {
         idx.map(|i| i.wrapping_sub(origin) % 16)
     }

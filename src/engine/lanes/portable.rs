@@ -80,6 +80,16 @@ unsafe impl Lanes for Portable {
         out
     }
     #[inline(always)]
+    unsafe fn gather_pair(base: *const f64, idx: Self::I) -> (Self::F, Self::F) {
+        let (mut a, mut b) = ([0.0; WIDTH], [0.0; WIDTH]);
+        for l in 0..WIDTH {
+            let p = unsafe { base.add(4 * idx[l] as usize) };
+            (a[l], b[l]) = unsafe { (*p, *p.add(1)) };
+        }
+        (a, b)
+    }
+    const WINDOW: bool = false;
+    #[inline(always)]
     unsafe fn window_index(idx: Self::I, origin: u32) -> Self::W {
         idx.map(|i| i.wrapping_sub(origin))
     }
