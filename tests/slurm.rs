@@ -756,12 +756,13 @@ fn plan_gives_the_makespan_and_the_critical_path() {
         "4",
     ]);
     // With more workers than jobs, the makespan is the longest job: v5.
-    let line = |head: &str| {
+    let line_of = |out: &str, head: &str| {
         out.lines()
             .find(|l| l.starts_with(head))
             .unwrap_or_else(|| panic!("{head} missing:\n{out}"))
             .to_string()
     };
+    let line = |head: &str| line_of(&out, head);
     let critical = line("critical path:");
     assert!(critical.contains("v5 seed 1"), "{critical}");
     let number = |l: &str, after: &str| -> f64 {
@@ -779,7 +780,9 @@ fn plan_gives_the_makespan_and_the_critical_path() {
     let array = number(&line("makespan as a Slurm array"), "at once: ");
     assert_eq!(pool, longest);
     assert_eq!(array, longest);
-    // One worker: the sum of the jobs.
+    // One worker: the sum of the jobs, less the prefixes they share: each
+    // seed's 10 ns of preliminary relaxation (338,054 steps of N = 1000) is
+    // computed once, by its longest job; 291 jobs over 100 seeds skip 191.
     let (out, _) = common::cli::succeeds(&[
         "plan",
         "sweeps/paper.json",
@@ -787,10 +790,15 @@ fn plan_gives_the_makespan_and_the_critical_path() {
         "--workers",
         "1",
     ]);
+    let estimate = line_of(&out, "estimated wall time on 1 worker(s)");
     assert!(
-        out.contains(
-            "estimated wall time on 1 worker(s) (the makespan, longest job first): 1.3274e12"
-        ),
-        "{out}"
+        estimate.contains("every job computing its own would take 1.3274e12 particle-steps"),
+        "{estimate}"
+    );
+    let shared = number(&estimate, "first): ");
+    let expected = 1.3274e12 - 191.0 * 338_054.0 * 1000.0;
+    assert!(
+        (shared - expected).abs() < 1e-4 * expected,
+        "{shared:e} against {expected:e}: {estimate}"
     );
 }

@@ -56,6 +56,11 @@ pub struct RunArgs {
     /// Run the failed jobs again.
     #[arg(long)]
     pub retry_failed: bool,
+    /// Compute every job's structure and preliminary relaxation itself, rather
+    /// than starting it from its seed's shared prefix (the same bits; for
+    /// checking that, and for measuring what sharing saves).
+    #[arg(long)]
+    pub no_shared_prefixes: bool,
 }
 
 #[derive(Debug, Args)]
@@ -156,7 +161,7 @@ pub fn plan(args: &PlanArgs) -> anyhow::Result<()> {
         bail!("--tasks and --cpus-per-task: must be at least 1");
     }
     print_calibrations(&campaign, &calibrations)?;
-    print_makespans(args, &campaign, &calibrations, &table.job_seconds, workers)?;
+    print_makespans(args, &campaign, &calibrations, &table, workers)?;
     Ok(())
 }
 
@@ -220,6 +225,9 @@ impl Calibrations {
 struct PlanTable {
     /// The calibrated estimate of each job, in campaign order (empty without one).
     job_seconds: Vec<f64>,
+    /// Each job's prefix (its id, and its cost in the unit of `job_seconds`
+    /// where there is a calibration, else in particle-steps), in campaign order.
+    prefixes: Vec<(Option<String>, f64)>,
     /// The adaptive rates and their rules (once, not per variant).
     adaptive_rates: Vec<(String, AdaptiveSeeds)>,
 }
@@ -289,12 +297,19 @@ fn print_plan_row(
     let first = jobs[0];
     let plan = PhasePlan::of(&first.params)?;
     let cost: f64 = jobs.iter().map(|j| j.cost).sum();
-    let wall = calibrations
-        .of(&first.params, &variant.label)?
-        .map(|c| c.job_seconds(&first.params, &plan));
+    let calibration = calibrations.of(&first.params, &variant.label)?;
+    let wall = calibration.map(|c| c.job_seconds(&first.params, &plan));
+    let prefix = calibration.map_or(
+        plan.pre_relax_steps as f64 * first.params.particles as f64,
+        |c| c.prefix_seconds(&first.params, &plan),
+    );
     if let Some(w) = wall {
         table.job_seconds.extend(std::iter::repeat_n(w, jobs.len()));
     }
+    table.prefixes.extend(
+        jobs.iter()
+            .map(|j| (j.params.prefix().map(|p| p.id.clone()), prefix)),
+    );
     let seeds = match &rate.seeds {
         SeedSelection::Adaptive(a) => {
             if variant.index == 0 {
@@ -378,7 +393,7 @@ fn print_makespans(
     args: &PlanArgs,
     campaign: &Campaign,
     calibrations: &Calibrations,
-    job_seconds: &[f64],
+    table: &PlanTable,
     workers: usize,
 ) -> anyhow::Result<()> {
     let (durations, unit): (Vec<f64>, &dyn Fn(f64) -> String) = if calibrations.scenes.is_empty() {
@@ -386,20 +401,35 @@ fn print_makespans(
             format!("{c:.4e} particle-steps")
         })
     } else {
-        (job_seconds.to_vec(), &|s: f64| human_duration(s))
+        (table.job_seconds.clone(), &|s: f64| human_duration(s))
     };
+    let prefixes: Vec<(Option<&str>, f64)> = table
+        .prefixes
+        .iter()
+        .map(|(id, d)| (id.as_deref(), *d))
+        .collect();
+    let shared = estimate::with_shared_prefixes(&durations, &prefixes);
     let array = args.slurm.then_some((args.tasks, args.cpus_per_task));
-    let Some(m) = estimate::Makespans::of(&durations, workers, array) else {
+    let (Some(m), Some(whole)) = (
+        estimate::Makespans::of(&shared, workers, None),
+        estimate::Makespans::of(&durations, workers, array),
+    ) else {
         return Ok(());
     };
     outln!(
-        "estimated wall time on {workers} worker(s) (the makespan, longest job first): {} ({} of computing)",
+        "estimated wall time on {workers} worker(s) (the makespan, longest job first): {} ({} of computing; the shared prefixes save {}, every job computing its own would take {})",
         unit(m.pool),
-        unit(m.total)
+        unit(m.total),
+        unit(whole.total - m.total),
+        unit(whole.pool)
     );
+    let m = estimate::Makespans {
+        array: whole.array,
+        ..m
+    };
     if let Some(array) = m.array {
         outln!(
-            "makespan as a Slurm array of {} task(s) x {} CPU(s), all running at once: {}",
+            "makespan as a Slurm array of {} task(s) x {} CPU(s) (each job computing its own prefix), all running at once: {}",
             args.tasks,
             args.cpus_per_task,
             unit(array)
@@ -440,6 +470,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<std::process::ExitCode> {
         retry_failed: args.retry_failed,
         invocation: Some(invocation),
         adaptive: true,
+        shared_prefixes: !args.no_shared_prefixes,
     };
     let stop = super::stop_on_signal(
         "interrupt: checkpointing running jobs (Ctrl-C again to exit at once)",

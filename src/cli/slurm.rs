@@ -14,6 +14,7 @@ use crate::engine::MODEL_VERSION;
 use crate::runner::report::{human_duration, Reporter};
 use crate::runner::{self, adaptive, Event, RunOptions};
 use crate::slurm::{self, Manifest, ManifestJob, ManifestTask, Progress, ScriptOptions, TaskState};
+use crate::store::prefixes::StoredPrefix;
 use crate::store::shards::{shard_path, MergeOutcome, Submission, TaskJob};
 use crate::store::{JobRow, JobStatus, Store};
 use crate::sweep::{Campaign, Job, SweepSpec};
@@ -626,6 +627,12 @@ fn seed_shards(
         for j in &t.jobs {
             if let Some((step, phase, bytes)) = store.checkpoint_with_phase(&j.id)? {
                 shard.seed_checkpoint(&j.id, step, &phase, &bytes)?;
+            } else if let Some(p) = by_id[j.id.as_str()].params.prefix() {
+                // The task's jobs start from their seeds' prefixes where this
+                // database holds them (verified; insert_prefix keeps one each).
+                if let StoredPrefix::Verified(record) = store.prefix(&p.id)? {
+                    shard.insert_prefix(&record)?;
+                }
             }
         }
     }
@@ -920,6 +927,7 @@ pub fn worker(args: &WorkerArgs) -> anyhow::Result<std::process::ExitCode> {
         retry_failed: false,
         invocation: Some(crate::provenance::Invocation::current(pool)),
         adaptive: false,
+        shared_prefixes: true,
     };
     let mut reporter = Reporter::new(&part, false, None);
     let report = runner::run_campaign(&mt.shard, &part, &options, stop.clone(), &mut |ev| {

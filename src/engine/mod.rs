@@ -23,7 +23,7 @@ pub use observe::Sample;
 pub use params::{JobParams, ModelParams, ParamError, Protocol};
 pub use schedule::Phase;
 pub use sim::{PairForce, PhasePlan, RunStatus, Simulation, State, Structure};
-pub use valid::{IntoValid, ValidParams};
+pub use valid::{IntoValid, Prefix, ValidParams};
 
 /// Version of the engine's results: bump it whenever a change makes the same
 /// parameters give different trajectories, so that stored jobs are not mixed up.

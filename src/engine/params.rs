@@ -758,6 +758,24 @@ impl JobParams {
         }
     }
 
+    /// The canonical bytes of what a job's *prefix* depends on: its initial
+    /// structure and preliminary relaxation (MODEL.md §3.1–3.2), the same for
+    /// every rate of a seed and scene. They are [`identity_bytes`](Self::identity_bytes)
+    /// with every field that acts only from the compression on set to zero:
+    /// the strain per step, the target density, the post-relaxation's length
+    /// and the compression's and post-relaxation's sampling grids.
+    pub fn prefix_identity_bytes(&self) -> Vec<u8> {
+        let mut prefix = self.clone();
+        prefix.strain_per_step = 0.0;
+        let p = &mut prefix.protocol;
+        p.target_density = 0.0;
+        p.post_relax_ns = 0.0;
+        p.sampling.density_step = 0.0;
+        p.sampling.post_relax_first_ns = 0.0;
+        p.sampling.post_relax_per_decade = 0;
+        prefix.identity_bytes()
+    }
+
     /// Check every field; the first bad one is reported with its path.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.model.validate("model")?;

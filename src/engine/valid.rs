@@ -26,6 +26,19 @@ pub struct ValidParams {
     job_id: String,
     /// The checkpoint's guard: BLAKE3 of the identity bytes alone.
     checkpoint_guard: blake3::Hash,
+    /// The shared prefix's id and guard (None without a preliminary relaxation).
+    prefix: Option<Prefix>,
+}
+
+/// What names a job's shared prefix (its structure and preliminary
+/// relaxation, the same for every rate of a seed and scene) in a database,
+/// and the guard its stored state carries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Prefix {
+    /// 128 bits of BLAKE3 over the model version and [`JobParams::prefix_identity_bytes`], hex.
+    pub id: String,
+    /// BLAKE3 of the prefix's own tag and identity bytes: never a job's guard.
+    pub guard: blake3::Hash,
 }
 
 impl ValidParams {
@@ -44,12 +57,15 @@ impl ValidParams {
         h.update(&identity);
         let job_id = h.finalize().to_hex()[..32].to_string();
         let checkpoint_guard = blake3::hash(&identity);
-        Ok(ValidParams {
+        let mut valid = ValidParams {
             params,
             units,
             job_id,
             checkpoint_guard,
-        })
+            prefix: None,
+        };
+        valid.prefix = valid.prefix_of();
+        Ok(valid)
     }
 
     pub fn params(&self) -> &JobParams {
@@ -90,6 +106,29 @@ impl ValidParams {
     /// The hash a checkpoint carries to prove it was made with these parameters.
     pub fn checkpoint_guard(&self) -> &blake3::Hash {
         &self.checkpoint_guard
+    }
+
+    /// The prefix's id and guard, when the preliminary relaxation has steps.
+    fn prefix_of(&self) -> Option<Prefix> {
+        let steps = super::schedule::steps_for(self.params.protocol.pre_relax_ns, self.dt_ns());
+        (steps > 0).then(|| {
+            let identity = self.params.prefix_identity_bytes();
+            let mut h = blake3::Hasher::new();
+            h.update(format!("sweep-prefix/model-version={MODEL_VERSION}/").as_bytes());
+            h.update(&identity);
+            let mut g = blake3::Hasher::new();
+            g.update(b"sweep-prefix/");
+            g.update(&identity);
+            Prefix {
+                id: h.finalize().to_hex()[..32].to_string(),
+                guard: g.finalize(),
+            }
+        })
+    }
+
+    /// The job's shared prefix, if it has a preliminary relaxation.
+    pub fn prefix(&self) -> Option<&Prefix> {
+        self.prefix.as_ref()
     }
 }
 

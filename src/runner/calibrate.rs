@@ -20,6 +20,11 @@ pub struct Calibration {
 
 impl Calibration {
     /// Estimated wall seconds of one job (one worker).
+    /// Seconds of the job's preliminary relaxation (its shared prefix).
+    pub fn prefix_seconds(&self, params: &JobParams, plan: &crate::engine::PhasePlan) -> f64 {
+        1e-9 * params.particles as f64 * plan.pre_relax_steps as f64 * self.low_density_ns
+    }
+
     pub fn job_seconds(&self, params: &JobParams, plan: &crate::engine::PhasePlan) -> f64 {
         let n = params.particles as f64;
         let mid = 0.5 * (self.low_density_ns + self.high_density_ns);

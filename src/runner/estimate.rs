@@ -47,6 +47,33 @@ pub fn array_makespan(durations: &[f64], tasks: usize, cpus: usize) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// The durations of jobs that share prefixes (`prefixes[k]`: job k's prefix
+/// id and the duration of computing it): the longest job of each prefix
+/// computes it (it runs first), every other one starts from it and is
+/// shorter by it. What `sweep run` does when the prefix is stored by the
+/// time the shorter jobs start, as longest-first ordering makes likely; jobs
+/// of one prefix that start at once each compute it.
+pub fn with_shared_prefixes(durations: &[f64], prefixes: &[(Option<&str>, f64)]) -> Vec<f64> {
+    let mut payer: std::collections::HashMap<&str, usize> = std::collections::HashMap::new();
+    for (k, (id, _)) in prefixes.iter().enumerate() {
+        if let Some(id) = id {
+            let e = payer.entry(id).or_insert(k);
+            if durations[k] > durations[*e] {
+                *e = k;
+            }
+        }
+    }
+    durations
+        .iter()
+        .zip(prefixes)
+        .enumerate()
+        .map(|(k, (&d, (id, prefix)))| match id {
+            Some(id) if payer[id] != k => (d - prefix).max(0.0),
+            _ => d,
+        })
+        .collect()
+}
+
 /// What a plan of jobs costs, in the unit of its durations (seconds, or
 /// particle-steps without a calibration).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -21,10 +21,15 @@ pub enum Event {
         jobs: Vec<crate::sweep::Job>,
         reason: String,
     },
-    /// A worker took the job (`resumed_at`: the step of its checkpoint).
+    /// A worker took the job (`resumed_at`: the step of its checkpoint, or
+    /// of the shared prefix it starts from).
     JobStarted {
         index: usize,
         resumed_at: Option<u64>,
+        /// It starts from its seed's shared prefix (not its own checkpoint).
+        from_prefix: bool,
+        /// Why a stored prefix was not used (it did not verify).
+        warning: Option<String>,
     },
     /// A worker's periodic report.
     JobProgress {

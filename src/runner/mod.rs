@@ -46,6 +46,10 @@ pub struct RunOptions {
     /// task of a Slurm submission: it runs exactly its manifest's jobs, and
     /// `sweep submit` decides the next batches from the merged results.
     pub adaptive: bool,
+    /// Start each job from its seed's stored prefix (its structure and
+    /// preliminary relaxation) when one is there, and store the prefixes jobs
+    /// compute: bit for bit the same results, the prefix paid once per seed.
+    pub shared_prefixes: bool,
 }
 
 /// What a run did.
@@ -120,12 +124,14 @@ pub(crate) enum DbMsg {
     Start {
         id: String,
         new_attempt: bool,
+        /// The shared prefix the job starts from: Some(None) when it computes
+        /// its own, None when it resumes its own checkpoint (the record stays).
+        prefix: Option<Option<String>>,
     },
+    /// A shared prefix a job computed, to store unless one is there.
+    Prefix(crate::store::prefixes::PrefixRecord),
     /// Register jobs an adaptive rule added.
-    AddJobs {
-        campaign_id: i64,
-        jobs: Vec<Job>,
-    },
+    AddJobs { campaign_id: i64, jobs: Vec<Job> },
     Checkpoint {
         index: usize,
         id: String,
@@ -555,7 +561,7 @@ fn spawn_workers(
         .build()
         .expect("worker pool");
     let workers = options.workers.max(1);
-    let every = options.checkpoint_every;
+    let settings = (options.checkpoint_every, options.shared_prefixes);
     std::thread::Builder::new()
         .name("sweep-dispatcher".into())
         .spawn(move || {
@@ -568,7 +574,9 @@ fn spawn_workers(
                     let db_path = db_path.clone();
                     let counters = counters.clone();
                     s.spawn(move |_| {
-                        worker::worker_loop(&db_path, queue, db_tx, ev_tx, stop, every, &counters)
+                        worker::worker_loop(
+                            &db_path, queue, db_tx, ev_tx, stop, settings, &counters,
+                        )
                     });
                 }
             });

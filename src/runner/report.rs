@@ -173,7 +173,17 @@ impl Reporter {
                 }
             }
             Event::JobsAdded { jobs, reason } => self.jobs_added(jobs, reason),
-            Event::JobStarted { index, resumed_at } => self.job_started(*index, *resumed_at),
+            Event::JobStarted {
+                index,
+                resumed_at,
+                from_prefix,
+                warning,
+            } => {
+                if let Some(w) = warning {
+                    self.line(format!("warning: {}: {w}", self.label(*index)));
+                }
+                self.job_started(*index, *resumed_at, *from_prefix)
+            }
             Event::JobProgress {
                 index,
                 step,
@@ -247,7 +257,7 @@ impl Reporter {
 
     /// A job started (or resumed at a step): its own bar, its work so far
     /// moved from done to running.
-    fn job_started(&mut self, index: usize, resumed_at: Option<u64>) {
+    fn job_started(&mut self, index: usize, resumed_at: Option<u64>, from_prefix: bool) {
         let j = &self.jobs[index];
         let frac = resumed_at.map_or(0.0, |s| s as f64 / j.total_steps.max(1) as f64);
         self.done_cost -= frac * j.cost;
@@ -256,15 +266,22 @@ impl Reporter {
             let bar = b.multi.add(ProgressBar::new_spinner());
             bar.set_style(ProgressStyle::with_template("  {prefix:>14} {msg}").expect("template"));
             bar.set_prefix(job_label(j));
-            bar.set_message(match resumed_at {
-                Some(s) => format!("resumed at step {s}"),
-                None => "starting".into(),
+            bar.set_message(match (resumed_at, from_prefix) {
+                (Some(s), true) => format!("from the shared prefix at step {s}"),
+                (Some(s), false) => format!("resumed at step {s}"),
+                (None, _) => "starting".into(),
             });
             b.jobs.insert(index, bar);
         }
-        match resumed_at {
-            Some(step) => self.detail(format!("resume {} at step {step}", self.label(index))),
-            None => self.record(&format!("start {}", self.label(index))),
+        match (resumed_at, from_prefix) {
+            (Some(step), true) => self.record(&format!(
+                "start {} from its seed's shared prefix (step {step})",
+                self.label(index)
+            )),
+            (Some(step), false) => {
+                self.detail(format!("resume {} at step {step}", self.label(index)))
+            }
+            (None, _) => self.record(&format!("start {}", self.label(index))),
         }
     }
 

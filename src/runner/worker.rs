@@ -11,7 +11,9 @@ use crossbeam_channel::{Receiver, Sender};
 
 use super::{host_name, Counters, DbMsg, Event, Task};
 use crate::engine::sim::SnapshotCursor;
+use crate::engine::Sample;
 use crate::engine::{EngineError, Simulation};
+use crate::store::prefixes::{PrefixRecord, StoredPrefix};
 use crate::store::snapshots::{SnapshotMeta, SnapshotRecord};
 use crate::store::{JobProgress, JobTime, Store};
 
@@ -63,7 +65,7 @@ pub(crate) fn worker_loop(
     db_tx: Sender<DbMsg>,
     ev_tx: Sender<Event>,
     stop: Arc<AtomicBool>,
-    every: Duration,
+    (every, shared_prefixes): (Duration, bool),
     counters: &Counters,
 ) {
     let reader = match Store::open_read_only(db) {
@@ -83,7 +85,14 @@ pub(crate) fn worker_loop(
         let mut clock = Stopwatch::start();
         let outcome = catch_unwind(AssertUnwindSafe(|| {
             run_job(
-                &reader, &task, &db_tx, &ev_tx, &stop, every, counters, &mut clock,
+                &reader,
+                &task,
+                &db_tx,
+                &ev_tx,
+                &stop,
+                (every, shared_prefixes),
+                counters,
+                &mut clock,
             )
         }));
         Counters::add(&counters.worker_ns, started);
@@ -113,34 +122,44 @@ fn run_job(
     db_tx: &Sender<DbMsg>,
     ev_tx: &Sender<Event>,
     stop: &AtomicBool,
-    every: Duration,
+    (every, shared_prefixes): (Duration, bool),
     counters: &Counters,
     clock: &mut Stopwatch,
 ) -> Result<(), String> {
     let job = &task.job;
     let job_started = Instant::now();
-    let checkpoint = reader.checkpoint(&job.id).map_err(|e| e.to_string())?;
-    let (mut sim, resumed_at) = match checkpoint {
-        Some((step, bytes)) => (
-            Simulation::restore(&job.params, &bytes).map_err(|e| e.to_string())?,
-            Some(step),
-        ),
-        None => (
-            Simulation::new(&job.params).map_err(|e| e.to_string())?,
-            None,
-        ),
-    };
+    let cpu_started = thread_cpu_seconds();
+    let Start {
+        mut sim,
+        resumed_at,
+        prefix,
+        mut samples,
+        warning,
+    } = start(reader, task, shared_prefixes)?;
     let _ = db_tx.send(DbMsg::Start {
         id: job.id.clone(),
         new_attempt: task.new_attempt,
+        prefix: match (resumed_at, &prefix) {
+            (Some(_), None) => None,
+            (_, p) => Some(p.clone()),
+        },
     });
     let _ = ev_tx.send(Event::JobStarted {
         index: task.index,
         resumed_at,
+        from_prefix: prefix.is_some(),
+        warning,
     });
     let chunk = sim.chunk_steps(50);
     let total = sim.plan().total_steps();
-    let mut samples = Vec::new();
+    // The prefix this job computes itself, to share: its samples so far (a
+    // job that resumed from its own checkpoint or started from a stored
+    // prefix shares nothing).
+    let mut sharing = (shared_prefixes
+        && resumed_at.is_none()
+        && sim.params().prefix().is_some()
+        && !sim.at_prefix_end())
+    .then(Vec::new);
     // Snapshot points at or before the checkpoint resumed from were committed
     // with it.
     let mut points = SnapshotCursor::new(sim.snapshot_points(&job.snapshots), resumed_at);
@@ -169,11 +188,36 @@ fn run_job(
         // trajectory).
         let to_point = points.steps_to_next(sim.state().step);
         let t0 = Instant::now();
+        let before = samples.len();
         let status = sim
             .run(chunk.min(to_point), &mut samples)
             .map_err(|e: EngineError| e.to_string())?;
         let dt = t0.elapsed().as_secs_f64();
         let t = Instant::now();
+        if let Some(mut prefix_samples) = sharing.take() {
+            prefix_samples.extend_from_slice(&samples[before..]);
+            match sim.prefix_checkpoint() {
+                Some(state) => {
+                    let _ = db_tx.send(DbMsg::Prefix(PrefixRecord {
+                        id: sim
+                            .params()
+                            .prefix()
+                            .map(|p| p.id.clone())
+                            .unwrap_or_default(),
+                        step: sim.state().step,
+                        particles: sim.state().x.len(),
+                        state,
+                        samples: prefix_samples,
+                        source_job: job.id.clone(),
+                        time: JobTime {
+                            wall_seconds: job_started.elapsed().as_secs_f64(),
+                            cpu_seconds: (thread_cpu_seconds() - cpu_started).max(0.0),
+                        },
+                    }));
+                }
+                None => sharing = Some(prefix_samples),
+            }
+        }
         take_due_snapshots(&sim, &mut points, &mut snapshots);
         let obs = sim.last_observables();
         let _ = ev_tx.send(Event::JobProgress {
@@ -217,6 +261,89 @@ fn run_job(
     }
 }
 
+/// How a job begins: the simulation, where it stands, and the samples it
+/// holds but has not stored (a shared prefix's).
+struct Start {
+    sim: Simulation,
+    /// The step of its own checkpoint, or of the shared prefix.
+    resumed_at: Option<u64>,
+    /// The shared prefix it starts from.
+    prefix: Option<String>,
+    samples: Vec<Sample>,
+    /// Why a stored prefix was not used.
+    warning: Option<String>,
+}
+
+/// Restore the job from its last checkpoint; else, when `shared_prefixes`,
+/// from the stored end of its seed's prefix, if one verifies and the job
+/// records no snapshot inside it; else a fresh start.
+fn start(reader: &Store, task: &Task, shared_prefixes: bool) -> Result<Start, String> {
+    let job = &task.job;
+    let fresh = |warning| {
+        Ok(Start {
+            sim: Simulation::new(&job.params).map_err(|e| e.to_string())?,
+            resumed_at: None,
+            prefix: None,
+            samples: Vec::new(),
+            warning,
+        })
+    };
+    if let Some((step, bytes)) = reader.checkpoint(&job.id).map_err(|e| e.to_string())? {
+        return Ok(Start {
+            sim: Simulation::restore(&job.params, &bytes).map_err(|e| e.to_string())?,
+            resumed_at: Some(step),
+            prefix: None,
+            samples: Vec::new(),
+            warning: None,
+        });
+    }
+    let Some(prefix) = job.params.prefix().filter(|_| shared_prefixes) else {
+        return fresh(None);
+    };
+    let PrefixRecord {
+        step,
+        state,
+        samples,
+        ..
+    } = match reader.prefix(&prefix.id).map_err(|e| e.to_string())? {
+        StoredPrefix::Missing => return fresh(None),
+        StoredPrefix::Damaged(why) => {
+            return fresh(Some(format!("{why}; the job computes its own prefix")))
+        }
+        StoredPrefix::Verified(record) => record,
+    };
+    let sim = match Simulation::restore_prefix(&job.params, &state) {
+        Ok(sim) if sim.state().step == step => sim,
+        Ok(_) => {
+            return fresh(Some(format!(
+                "prefix {}: its step is not its state's; the job computes its own prefix",
+                prefix.id
+            )))
+        }
+        Err(e) => {
+            return fresh(Some(format!(
+                "prefix {}: {e}; the job computes its own prefix",
+                prefix.id
+            )))
+        }
+    };
+    // A snapshot inside the prefix is only taken by running it.
+    if sim
+        .snapshot_points(&job.snapshots)
+        .iter()
+        .any(|p| p.step <= step)
+    {
+        return fresh(None);
+    }
+    Ok(Start {
+        sim,
+        resumed_at: Some(step),
+        prefix: Some(prefix.id.clone()),
+        samples,
+        warning: None,
+    })
+}
+
 /// Take the snapshots due at the simulation's current step.
 fn take_due_snapshots(
     sim: &Simulation,
@@ -256,7 +383,20 @@ pub(crate) fn writer_loop(
     for msg in rx.iter() {
         let t = Instant::now();
         let (result, event) = match msg {
-            DbMsg::Start { id, new_attempt } => (store.mark_running(&id, &host, new_attempt), None),
+            DbMsg::Start {
+                id,
+                new_attempt,
+                prefix,
+            } => (
+                store
+                    .mark_running(&id, &host, new_attempt)
+                    .and_then(|()| match prefix {
+                        Some(p) => store.set_job_prefix(&id, p.as_deref()),
+                        None => Ok(()),
+                    }),
+                None,
+            ),
+            DbMsg::Prefix(prefix) => (store.insert_prefix(&prefix).map(|_| ()), None),
             DbMsg::AddJobs { campaign_id, jobs } => (store.add_jobs(campaign_id, &jobs), None),
             DbMsg::Checkpoint {
                 index,

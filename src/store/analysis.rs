@@ -88,8 +88,12 @@ impl Store {
         let mut jobs_of = self
             .conn
             .prepare_cached(
-                "SELECT j.id, j.seed, j.status, j.wall_seconds, j.cpu_seconds, j.steps * j.particles
+                // A job started from a shared prefix is charged what the
+                // prefix cost its source job: the cost of the job computed whole.
+                "SELECT j.id, j.seed, j.status, j.wall_seconds + COALESCE(p.wall_seconds, 0),
+                    j.cpu_seconds + COALESCE(p.cpu_seconds, 0), j.steps * j.particles
                  FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
+                 LEFT JOIN prefixes p ON p.id = j.prefix_id
                  WHERE cj.campaign_id = ?1 AND cj.variant = ?2 AND cj.rate = ?3 ORDER BY j.seed",
             )
             .map_err(|e| self.sql(e))?;

@@ -15,6 +15,7 @@ pub mod analysis;
 pub mod compare;
 pub mod lock;
 pub mod lookup;
+pub mod prefixes;
 pub mod query;
 pub mod report;
 pub mod shards;
@@ -39,6 +40,7 @@ pub fn migrations() -> Migrations<'static> {
         M::up(include_str!("../../migrations/0006_ledger.sql")),
         M::up(include_str!("../../migrations/0007_slurm.sql")),
         M::up(include_str!("../../migrations/0008_snapshots.sql")),
+        M::up(include_str!("../../migrations/0009_prefixes.sql")),
     ])
 }
 
@@ -170,7 +172,7 @@ pub struct Store {
     _lock: Option<lock::CampaignLock>,
 }
 
-fn now_sql() -> &'static str {
+pub(super) fn now_sql() -> &'static str {
     "strftime('%Y-%m-%dT%H:%M:%fZ', 'now')"
 }
 
@@ -688,7 +690,9 @@ fn insert_jobs(tx: &rusqlite::Transaction, campaign_id: i64, jobs: &[Job]) -> ru
     Ok(())
 }
 
-/// Inside a transaction: a finished job's summary, from all its samples.
+/// Inside a transaction: a finished job's summary, from all its samples. Its
+/// times are those of the job computed whole: a job started from a shared
+/// prefix is charged what the prefix cost its source job.
 fn write_summary(tx: &rusqlite::Transaction, job_id: &str) -> rusqlite::Result<()> {
     tx.execute(
             "INSERT OR REPLACE INTO job_summaries (job_id, pressure_end_compression_mpa, pressure_end_relaxation_mpa,
@@ -701,11 +705,11 @@ fn write_summary(tx: &rusqlite::Transaction, job_id: &str) -> rusqlite::Result<(
                 (SELECT density FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
                 (SELECT coordination FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
                 (SELECT bonds FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
-                j.wall_seconds,
-                j.wall_seconds * 1e9 / MAX(j.steps * j.particles, 1),
-                j.cpu_seconds,
-                j.cpu_seconds * 1e9 / MAX(j.steps * j.particles, 1)
-             FROM jobs j WHERE j.id = ?1",
+                j.wall_seconds + COALESCE(p.wall_seconds, 0),
+                (j.wall_seconds + COALESCE(p.wall_seconds, 0)) * 1e9 / MAX(j.steps * j.particles, 1),
+                j.cpu_seconds + COALESCE(p.cpu_seconds, 0),
+                (j.cpu_seconds + COALESCE(p.cpu_seconds, 0)) * 1e9 / MAX(j.steps * j.particles, 1)
+             FROM jobs j LEFT JOIN prefixes p ON p.id = j.prefix_id WHERE j.id = ?1",
             [job_id],
         )?;
     Ok(())

@@ -325,6 +325,13 @@ impl Store {
             jobs: shard_jobs.len(),
             ..Default::default()
         };
+        // The shard's shared prefixes, for the jobs that started from them
+        // and for later runs (a copy's checksum is checked where it is used).
+        tx.execute(
+            "INSERT OR IGNORE INTO main.prefixes SELECT * FROM shard.prefixes",
+            [],
+        )
+        .map_err(|e| sides.main(e))?;
         for j in &shard_jobs {
             merge_job(&tx, submission, task, j, live, &mut counts).map_err(|e| sides.main(e))?;
         }
@@ -599,6 +606,13 @@ fn merge_job_row(
             params![j.id, status.as_sql(), j.error, terminal, j.finished_at],
         )?;
     }
+    // Which shared prefix the job started from (the prefixes came first), so
+    // that its summary charges it.
+    tx.execute(
+        "UPDATE main.jobs SET prefix_id = COALESCE((SELECT prefix_id FROM shard.jobs WHERE id = ?1), prefix_id)
+         WHERE id = ?1",
+        [&j.id],
+    )?;
     // A done job's summary reads all its samples and its time: again
     // when it has just become done, or either grew.
     let changed = main_status != JobStatus::Done || samples_added > 0 || wall > 0.0 || cpu > 0.0;

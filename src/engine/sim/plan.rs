@@ -24,7 +24,7 @@ impl PhasePlan {
         let n = params.particles;
         let coefficients = Coefficients::new(&params.model);
         let p = &params.protocol;
-        let dt_ns = p.dt_factor * params.units().time_ns();
+        let dt_ns = params.dt_ns();
         let list_range = coefficients.cutoff + p.skin_d;
         let final_side = schedule::side_for_density(n, p.target_density);
         if final_side >= initial_side {
