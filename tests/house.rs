@@ -19,11 +19,10 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Every `.rs` file under `src/`, with its path relative to the crate root
-/// and its text up to its test module.
-fn sources() -> Vec<(String, String)> {
+/// Every `.rs` file under the crate root's directory `dir`, sorted.
+fn rust_files(dir: &str) -> Vec<PathBuf> {
     fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for entry in std::fs::read_dir(dir).expect("src is readable") {
+        for entry in std::fs::read_dir(dir).expect("the directory is readable") {
             let path = entry.expect("entry").path();
             if path.is_dir() {
                 walk(&path, out);
@@ -33,9 +32,15 @@ fn sources() -> Vec<(String, String)> {
         }
     }
     let mut files = Vec::new();
-    walk(&root().join("src"), &mut files);
+    walk(&root().join(dir), &mut files);
     files.sort();
     files
+}
+
+/// Every `.rs` file under `src/`, with its path relative to the crate root
+/// and its text up to its test module.
+fn sources() -> Vec<(String, String)> {
+    rust_files("src")
         .into_iter()
         .map(|path| {
             let text = std::fs::read_to_string(&path).expect("source is readable");
@@ -43,14 +48,17 @@ fn sources() -> Vec<(String, String)> {
                 Some(k) => text[..k].to_string(),
                 None => text,
             };
-            let rel = path
-                .strip_prefix(root())
-                .expect("under the root")
-                .to_string_lossy()
-                .replace('\\', "/");
-            (rel, code)
+            (relative(&path), code)
         })
         .collect()
+}
+
+/// A path under the crate root, relative to it, with `/` between components.
+fn relative(path: &Path) -> String {
+    path.strip_prefix(root())
+        .expect("under the root")
+        .to_string_lossy()
+        .replace('\\', "/")
 }
 
 /// The top-level module a source file belongs to (`src/engine/sim/mod.rs` →
@@ -303,6 +311,113 @@ fn the_engine_touches_no_io_clock_threads_environment_or_sql() {
         })
         .collect();
     assert!(found.is_empty(), "the engine reaches out: {found:?}");
+}
+
+// The tests themselves: one binary (tests/tests.rs), whose tests run as
+// threads of one process.
+
+/// Every `.rs` file under `tests/` is a module of `tests/tests.rs`, declared
+/// by its parent (`tests/tests.rs` for a file or directory right under
+/// `tests/`, else its directory's `mod.rs`), and Cargo.toml builds that one
+/// test binary: a file nobody declares would never run, a second `[[test]]`
+/// would link the library and its dependencies once more.
+#[test]
+fn every_file_under_tests_is_a_module_of_the_one_test_binary() {
+    let manifest = std::fs::read_to_string(root().join("Cargo.toml")).expect("Cargo.toml");
+    assert!(
+        manifest.contains("\nautotests = false\n")
+            && manifest.matches("[[test]]").count() == 1
+            && manifest.contains("path = \"tests/tests.rs\""),
+        "Cargo.toml builds one test binary, tests/tests.rs (autotests = false, one [[test]])"
+    );
+    let files = rust_files("tests");
+    assert!(files.len() > 30, "the scan found {} files", files.len());
+    let mut undeclared = Vec::new();
+    for path in &files {
+        let rel = relative(path);
+        if rel == "tests/tests.rs" {
+            continue;
+        }
+        let dir = path.parent().expect("a directory");
+        let (name, parent) = if path.file_name().is_some_and(|f| f == "mod.rs") {
+            (
+                dir.file_name().expect("a name"),
+                dir.parent().expect("a parent"),
+            )
+        } else {
+            (path.file_stem().expect("a name"), dir)
+        };
+        let declaring = if parent == root().join("tests") {
+            parent.join("tests.rs")
+        } else {
+            parent.join("mod.rs")
+        };
+        let text = std::fs::read_to_string(&declaring).unwrap_or_default();
+        let name = name.to_string_lossy();
+        let declared = text.lines().any(|l| {
+            let l = l.trim();
+            l == format!("mod {name};") || l == format!("pub mod {name};")
+        });
+        if !declared {
+            undeclared.push(format!(
+                "{rel} (no `mod {name};` in {})",
+                relative(&declaring)
+            ));
+        }
+    }
+    assert!(
+        undeclared.is_empty(),
+        "test files outside the one test binary: declare each in its parent module\n{}",
+        undeclared.join("\n")
+    );
+}
+
+/// What a test may not change of its process, since the others run in it
+/// too: (a call, what it changes). A test that needs one changed runs the
+/// `sweep` binary with it (`Command::env`, `--backend`), as a child.
+const PROCESS_STATE: &[(&str, &str)] = &[
+    ("env::set_var(", "the environment"),
+    ("env::remove_var(", "the environment"),
+    ("set_current_dir(", "the working directory"),
+    (
+        "Backend::prefer(",
+        "the kernel backend of every new simulation",
+    ),
+    (
+        "cli::run(",
+        "the kernel backend of every new simulation (--backend)",
+    ),
+    ("stop_on_signal(", "the handlers of SIGINT and SIGTERM"),
+    ("set_handler(", "the handlers of SIGINT and SIGTERM"),
+    ("libc::signal(", "a signal's handler"),
+    ("libc::sigaction(", "a signal's handler"),
+    ("build_global(", "rayon's global pool"),
+];
+
+#[test]
+fn the_tests_leave_the_state_of_their_process_alone() {
+    let mut found = Vec::new();
+    let mut scanned = 0;
+    for path in rust_files("tests") {
+        let rel = relative(&path);
+        if rel == "tests/house.rs" {
+            continue; // this file names the calls
+        }
+        scanned += 1;
+        let code = without_comments(&std::fs::read_to_string(&path).expect("readable"));
+        for (call, what) in PROCESS_STATE {
+            if code.contains(call) {
+                found.push(format!("{rel}: {call} changes {what}"));
+            }
+        }
+    }
+    assert!(scanned > 30, "the scan read {scanned} files");
+    assert!(
+        found.is_empty(),
+        "the tests run as threads of one process (tests/tests.rs); these change it for all of them \
+         (pass the value explicitly, or run the binary as a child process):\n{}",
+        found.join("\n")
+    );
 }
 
 // The commands the README and the chapters under docs/ quote, parsed by the

@@ -1,20 +1,18 @@
 //! `sweep report` (issue 19) through the real binary on a real campaign
-//! database (tests/report-campaign.json: two variants that run, one whose
+//! database (tests/analysis/report-campaign.json: two variants that run, one whose
 //! jobs all fail, snapshots): the page's sections against the database, no
 //! external address, a partial page while `sweep run` writes, and the page
 //! rendered by headless Chromium to a PNG and a PDF.
-
-mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command as StdCommand;
 use std::sync::OnceLock;
 
-use common::cli::{fails, stderr_lines, succeeds, sweep, sweep_child, wait_for_lines};
+use crate::common::cli::{fails, stderr_lines, succeeds, sweep, sweep_child, wait_for_lines};
 use rusqlite::Connection;
 use scraper::{ElementRef, Html, Selector};
 
-const SPEC: &str = "tests/report-campaign.json";
+const SPEC: &str = "tests/analysis/report-campaign.json";
 
 /// The section titles the page must carry, in order.
 const TITLES: [&str; 6] = [

@@ -3,9 +3,7 @@
 //! job whose message names the step, the particles and the quantity; the
 //! other jobs go on, and nothing non-finite or absurd is stored, for any job.
 
-mod common;
-
-use common::cli::{count, sweep};
+use crate::common::cli::{count, sweep};
 use rusqlite::Connection;
 
 #[test]

@@ -2,12 +2,10 @@
 //! SQLite databases — plan, run, resume after SIGKILL and after Ctrl-C,
 //! one writer, read-only queries, isolated failures, job identity.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::Command as StdCommand;
 
-use common::cli::{count, samples_hash, stderr_lines, sweep, sweep_child, wait_for_lines};
+use crate::common::cli::{count, samples_hash, stderr_lines, sweep, sweep_child, wait_for_lines};
 use rusqlite::Connection;
 
 const SMOKE: &str = "sweeps/smoke.json";

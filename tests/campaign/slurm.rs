@@ -7,13 +7,12 @@
 //! Where Slurm is not installed and cannot be (no root, no apt), the cluster
 //! test fails and says so: it never passes without a cluster.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use common::cli::{count, samples_hash, sweep};
+use crate::common;
+use crate::common::cli::{count, samples_hash, sweep};
 use rusqlite::Connection;
 
 const SMOKE: &str = "sweeps/smoke.json";

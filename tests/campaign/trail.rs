@@ -3,13 +3,11 @@
 //! running one, errors speak the user's terms, and every campaign leaves a
 //! trail (a log file with timestamps, provenance in the database).
 
-mod common;
-
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 use std::process::{Command as StdCommand, Stdio};
 
-use common::cli::{count, fails, stderr_lines, succeeds, sweep_child, wait_for_lines};
+use crate::common::cli::{count, fails, stderr_lines, succeeds, sweep_child, wait_for_lines};
 use rusqlite::Connection;
 
 const SMOKE: &str = "sweeps/smoke.json";

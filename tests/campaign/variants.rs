@@ -2,11 +2,9 @@
 //! databases: axis errors, a campaign extended by one axis value, `sweep
 //! compare` verdicts, and adaptive ensembles across SIGKILL and resume.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
-use common::cli::{
+use crate::common::cli::{
     count, fails, samples_hash, stderr_lines, succeeds, sweep_child, wait_for_lines,
 };
 use rusqlite::Connection;

@@ -4,11 +4,9 @@
 //! files are refused with the file and the line; the content, not the path,
 //! is part of the job's identity.
 
-mod common;
-
 use std::path::Path;
 
-use common::cli::{count, fails, samples_hash, succeeds};
+use crate::common::cli::{count, fails, samples_hash, succeeds};
 use sweep::engine::contact::Coefficients;
 use sweep::engine::init;
 use sweep::engine::params::{InitialStructure, JobParams, StructureFile};

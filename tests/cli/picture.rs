@@ -3,9 +3,8 @@
 //! per particle, `--color-by` is accepted, and `--gif` says what it needs
 //! (tests/snapshot.rs animates a job's recorded snapshots).
 
-mod common;
-
-use common::cli::{fails, succeeds};
+use crate::common;
+use crate::common::cli::{fails, succeeds};
 use sweep::plot::packing::Frame;
 
 #[test]

@@ -3,9 +3,8 @@
 //! real campaign database; checked against what the database says of the
 //! same state (cell side, particle count, the ledger's kinetic energy).
 
-mod common;
-
-use common::cli::{fails, succeeds};
+use crate::common;
+use crate::common::cli::{fails, succeeds};
 use rusqlite::Connection;
 
 /// Numbers of a whitespace- or comma-separated line.

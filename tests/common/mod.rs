@@ -1,7 +1,5 @@
 //! Shared helpers of the integration tests: short protocols that still run every phase.
 
-#![allow(dead_code)]
-
 pub mod cli;
 pub mod lattice;
 

@@ -5,9 +5,8 @@
 //! only the portable backend runs and these tests check it against itself
 //! (still exercising every code path's entry points).
 
-mod common;
-
-use common::{same_samples, short_job};
+use crate::common;
+use crate::common::{same_samples, short_job};
 use sweep::engine::contact::Coefficients;
 use sweep::engine::forces::{compute_on, Loads, PairStep};
 use sweep::engine::lanes::Backend;

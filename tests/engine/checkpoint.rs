@@ -1,9 +1,7 @@
 //! Checkpoint/restore and determinism: a job restored from a checkpoint taken
 //! at any step continues bit-identically; the same parameters give the same bits.
 
-mod common;
-
-use common::{run_to_end, same_samples, short_job};
+use crate::common::{run_to_end, same_samples, short_job};
 use sweep::engine::{EngineError, Phase, Simulation};
 
 #[test]

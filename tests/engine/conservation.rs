@@ -6,8 +6,7 @@
 //! so that about half the nearest neighbours overlap and the rest sit inside the Hamaker
 //! range, with random velocities and spins of order 1e-3 d/T and zero total momentum.
 
-mod common;
-
+use crate::common;
 use sweep::engine::params::JobParams;
 use sweep::engine::{Simulation, Structure};
 

@@ -8,9 +8,7 @@
 //! each pair keeps Newton's third law bit for bit, and asking changes
 //! nothing in the state.
 
-mod common;
-
-use common::short_job;
+use crate::common::short_job;
 use std::collections::{BTreeMap, BTreeSet};
 
 use sweep::engine::contact::bond::state;

@@ -2,9 +2,7 @@
 //! the state at the end of compression (the one-step block the relaxation
 //! is measured from), and the count of contacts sliding at the Coulomb limit.
 
-mod common;
-
-use common::{run_to_end, short_job};
+use crate::common::{run_to_end, short_job};
 use sweep::engine::params::BondFormation;
 use sweep::engine::{JobParams, Phase, Sample, Simulation};
 

@@ -3,9 +3,8 @@
 //! `MODEL_VERSION` is bumped and the new hashes are written in the same
 //! commit (ARCHITECTURE.md, "Determinism").
 
-mod common;
-
-use common::short_job;
+use crate::common;
+use crate::common::short_job;
 use sweep::engine::lanes::Backend;
 use sweep::engine::{JobParams, Simulation, MODEL_VERSION};
 

@@ -1,9 +1,7 @@
 //! Instability is caught, never propagated: a typed error naming the step, the
 //! particle(s) and the quantity, and no non-finite sample before it.
 
-mod common;
-
-use common::short_job;
+use crate::common::short_job;
 use sweep::engine::{EngineError, Simulation};
 
 #[test]

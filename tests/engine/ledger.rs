@@ -8,12 +8,11 @@
 //! velocities and spins of 1e-3 d/T; and a short compression of 100
 //! particles through every phase.
 
-mod common;
-
 use std::collections::HashMap;
 
-use common::lattice::jittered;
-use common::short_job;
+use crate::common;
+use crate::common::lattice::jittered;
+use crate::common::short_job;
 use sweep::engine::params::JobParams;
 use sweep::engine::Simulation;
 

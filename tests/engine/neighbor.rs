@@ -1,9 +1,7 @@
 //! Neighbour search: the Verlet list with skin gives exactly the forces of an
 //! all-pairs search throughout a compression, for every scene.
 
-mod common;
-
-use common::short_job;
+use crate::common::short_job;
 use sweep::engine::Simulation;
 
 fn max_abs(v: &[f64]) -> f64 {

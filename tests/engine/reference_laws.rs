@@ -31,9 +31,8 @@
 //! The regimes are aimed far from every threshold (a factor 1.5 from the Coulomb limit and
 //! from σ_b, 0.003 d from contact), so that rounding cannot flip a decision.
 
-mod common;
-
-use common::LAW_SETS;
+use crate::common;
+use crate::common::LAW_SETS;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 use sweep::engine::contact::bond::state;

@@ -2,8 +2,7 @@
 //! particles, a square lattice under compression, and the isotropy of the
 //! stress of isotropic packings.
 
-mod common;
-
+use crate::common;
 use sweep::engine::{JobParams, Simulation, Structure};
 
 /// Elastic-only scene parameters for hand-made structures (no attraction,
