@@ -29,5 +29,7 @@ export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc
 export CC_aarch64_unknown_linux_gnu=aarch64-linux-gnu-gcc
 export CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64 -L /usr/aarch64-linux-gnu"
 export CARGO_TARGET_DIR=${TARGET_DIR:-target-aarch64}
-cargo test --release --target aarch64-unknown-linux-gnu \
-    --test golden --test reference_laws --test backends -- --nocapture
+# The one test binary (tests/tests.rs), filtered to the modules of the three
+# files (libtest runs the tests whose names contain any filter).
+cargo test --release --target aarch64-unknown-linux-gnu --test tests -- --nocapture \
+    engine::golden:: engine::reference_laws:: engine::backends::

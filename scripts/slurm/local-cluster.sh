@@ -5,7 +5,7 @@
 # MUNGE 0.5.15, run as root.  See SLURM.md next to this file.
 #
 # This is the project's copy of ../shared/slurm/local-cluster.sh, so that a fresh
-# clone (and .ci/run) has it; tests/slurm.rs starts and stops a cluster with it.
+# clone (and .ci/run) has it; tests/campaign/slurm.rs starts and stops a cluster with it.
 #
 # Usage (as root):
 #   local-cluster.sh install   # apt-get install the Debian packages (idempotent)

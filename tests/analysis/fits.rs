@@ -239,7 +239,7 @@ fn asymptote_matches_regular_lattices() {
     assert!((asymptote::regular_density(4.0) - PI / 4.0).abs() < 1e-15);
     assert!((asymptote::regular_density(6.0) - PI / (2.0 * 3f64.sqrt())).abs() < 1e-15);
     assert!((asymptote::regular_density(3.0) - PI / (3.0 * 3f64.sqrt())).abs() < 1e-15);
-    // Square lattice of spacing a: p = f_e(1 − a)/a (the virial of tests/stress.rs),
+    // Square lattice of spacing a: p = f_e(1 − a)/a (the virial of tests/engine/stress.rs),
     // plain Hertz and no attraction.
     let mut model = ModelParams::default();
     model.laws.hamaker.enabled = false;

@@ -1,7 +1,7 @@
 //! `sweep snapshot --png/--svg` (issue 17) on a real campaign database: the
 //! picture decodes with the layout's size, the SVG draws at least one disk
 //! per particle, `--color-by` is accepted, and `--gif` says what it needs
-//! (tests/snapshot.rs animates a job's recorded snapshots).
+//! (tests/cli/snapshot.rs animates a job's recorded snapshots).
 
 use crate::common;
 use crate::common::cli::{fails, succeeds};

@@ -7,7 +7,7 @@
 //! at N = 300 is about 12 %, so the test sees a difference of the ensemble
 //! pressures beyond about 12 %; the force laws themselves are checked
 //! against their closed forms, LAMMPS's by scripts/bench-vs-lammps.sh and
-//! sweep's by tests/laws.rs).
+//! sweep's by tests/engine/laws.rs).
 //!
 //! It needs LAMMPS (`lmp`, Debian's `lammps` package, which `.ci/run`
 //! installs). Without it the test fails and says so: it never passes

@@ -3,7 +3,7 @@
 //! Many disjoint random pairs (particles 2k and 2k + 1 for the k-th), aimed at every
 //! regime of MODEL.md §2, go into one pair list, in ascending i (the kernel's window path,
 //! full chunks of eight and a partial last one) and shuffled (its gathers), with far pairs
-//! (attraction only) likewise; for every law set of tests/golden.rs and three kinds of
+//! (attraction only) likewise; for every law set of tests/engine/golden.rs and three kinds of
 //! evaluation (a compression step that forms bonds, a step at fixed cell that does not, and
 //! the forces of a state with no time passing), on every backend. A disjoint pair's
 //! particle forces and torques are that pair's, so each is compared with the reference, and
