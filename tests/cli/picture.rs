@@ -1,11 +1,10 @@
 //! `sweep snapshot --png/--svg` (issue 17) on a real campaign database: the
 //! picture decodes with the layout's size, the SVG draws at least one disk
 //! per particle, `--color-by` is accepted, and `--gif` says what it needs
-//! (tests/snapshot.rs animates a job's recorded snapshots).
+//! (tests/cli/snapshot.rs animates a job's recorded snapshots).
 
-mod common;
-
-use common::cli::{fails, succeeds};
+use crate::common;
+use crate::common::cli::{fails, succeeds};
 use sweep::plot::packing::Frame;
 
 #[test]
