@@ -191,7 +191,7 @@ impl Sample {
     }
 
     /// The trajectory's columns only (the first eighteen of [`Sample::CSV_HEADER`]):
-    /// what tests/golden.rs pins.
+    /// what tests/engine/golden.rs pins.
     pub fn trajectory_row(&self) -> String {
         format!(
             "{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e}",

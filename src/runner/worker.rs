@@ -128,28 +128,9 @@ fn run_job(
 ) -> Result<(), String> {
     let job = &task.job;
     let job_started = Instant::now();
-    let cpu_started = thread_cpu_seconds();
-    let Start {
-        mut sim,
-        resumed_at,
-        prefix,
-        mut samples,
-        warning,
-    } = start(reader, task, shared_prefixes)?;
-    let _ = db_tx.send(DbMsg::Start {
-        id: job.id.clone(),
-        new_attempt: task.new_attempt,
-        prefix: match (resumed_at, &prefix) {
-            (Some(_), None) => None,
-            (_, p) => Some(p.clone()),
-        },
-    });
-    let _ = ev_tx.send(Event::JobStarted {
-        index: task.index,
-        resumed_at,
-        from_prefix: prefix.is_some(),
-        warning,
-    });
+    // What computing a shared prefix costs counts from here: the structure too.
+    let since_start = Stopwatch::start();
+    let (mut sim, resumed_at, mut samples) = begin(reader, task, db_tx, ev_tx, shared_prefixes)?;
     let chunk = sim.chunk_steps(50);
     let total = sim.plan().total_steps();
     // The prefix this job computes itself, to share: its samples so far (a
@@ -159,7 +140,10 @@ fn run_job(
         && resumed_at.is_none()
         && sim.params().prefix().is_some()
         && !sim.at_prefix_end())
-    .then(Vec::new);
+    .then(|| Sharing {
+        samples: Vec::new(),
+        started: since_start,
+    });
     // Snapshot points at or before the checkpoint resumed from were committed
     // with it.
     let mut points = SnapshotCursor::new(sim.snapshot_points(&job.snapshots), resumed_at);
@@ -194,29 +178,8 @@ fn run_job(
             .map_err(|e: EngineError| e.to_string())?;
         let dt = t0.elapsed().as_secs_f64();
         let t = Instant::now();
-        if let Some(mut prefix_samples) = sharing.take() {
-            prefix_samples.extend_from_slice(&samples[before..]);
-            match sim.prefix_checkpoint() {
-                Some(state) => {
-                    let _ = db_tx.send(DbMsg::Prefix(PrefixRecord {
-                        id: sim
-                            .params()
-                            .prefix()
-                            .map(|p| p.id.clone())
-                            .unwrap_or_default(),
-                        step: sim.state().step,
-                        particles: sim.state().x.len(),
-                        state,
-                        samples: prefix_samples,
-                        source_job: job.id.clone(),
-                        time: JobTime {
-                            wall_seconds: job_started.elapsed().as_secs_f64(),
-                            cpu_seconds: (thread_cpu_seconds() - cpu_started).max(0.0),
-                        },
-                    }));
-                }
-                None => sharing = Some(prefix_samples),
-            }
+        if let Some(share) = sharing.take() {
+            sharing = share.after_run(&sim, &samples[before..], db_tx);
         }
         take_due_snapshots(&sim, &mut points, &mut snapshots);
         let obs = sim.last_observables();
@@ -259,6 +222,71 @@ fn run_job(
         }
         Counters::add(&counters.worker_overhead_ns, t);
     }
+}
+
+/// A job computing its shared prefix itself: the samples so far, and when it started.
+struct Sharing {
+    samples: Vec<Sample>,
+    started: Stopwatch,
+}
+
+impl Sharing {
+    /// After a run that added `new` samples: at the end of the prefix, hand
+    /// it to the writer (None); before it, keep gathering.
+    fn after_run(
+        mut self,
+        sim: &Simulation,
+        new: &[Sample],
+        db_tx: &Sender<DbMsg>,
+    ) -> Option<Self> {
+        self.samples.extend_from_slice(new);
+        let (Some(state), Some(prefix)) = (sim.prefix_checkpoint(), sim.params().prefix()) else {
+            return Some(self);
+        };
+        let _ = db_tx.send(DbMsg::Prefix(PrefixRecord {
+            id: prefix.id.clone(),
+            step: sim.state().step,
+            particles: sim.state().x.len(),
+            state,
+            samples: self.samples,
+            source_job: sim.params().job_id().to_string(),
+            time: self.started.take(),
+        }));
+        None
+    }
+}
+
+/// Start the job (see [`start`]) and tell the writer and the reporters how:
+/// the simulation, the step it resumed at, the samples it holds unstored.
+fn begin(
+    reader: &Store,
+    task: &Task,
+    db_tx: &Sender<DbMsg>,
+    ev_tx: &Sender<Event>,
+    shared_prefixes: bool,
+) -> Result<(Simulation, Option<u64>, Vec<Sample>), String> {
+    let Start {
+        sim,
+        resumed_at,
+        prefix,
+        samples,
+        warning,
+    } = start(reader, task, shared_prefixes)?;
+    let _ = db_tx.send(DbMsg::Start {
+        id: task.job.id.clone(),
+        new_attempt: task.new_attempt,
+        prefix: match (resumed_at, &prefix) {
+            (Some(_), None) => None,
+            (_, p) => Some(p.clone()),
+        },
+    });
+    let _ = ev_tx.send(Event::JobStarted {
+        index: task.index,
+        resumed_at,
+        from_prefix: prefix.is_some(),
+        warning,
+    });
+    Ok((sim, resumed_at, samples))
 }
 
 /// How a job begins: the simulation, where it stands, and the samples it

@@ -1,10 +1,11 @@
 //! Campaigns end to end, through the real `sweep` binary on real specs and
 //! SQLite databases: their life (plan, run, interruptions, resume, queries),
-//! failed jobs, variants and adaptive ensembles, the trail a user reads, and
+//! failed jobs, shared prefixes, variants and adaptive ensembles, the trail a user reads, and
 //! scale-out on a real Slurm cluster.
 
 mod failures;
 mod lifecycle;
+mod prefix;
 mod slurm;
 mod trail;
 mod variants;

@@ -7,7 +7,7 @@
 //! (geometry → bond classification → elastic → viscous → bond tension →
 //! attraction → tangential → force and torques → flexure → bond breaking):
 //! it is the readable statement of what the pair kernel (`engine::forces`)
-//! computes, and `tests/reference_laws.rs` holds the kernel to it pair by
+//! computes, and `tests/engine/reference_laws.rs` holds the kernel to it pair by
 //! pair over random pairs in every regime and law set. The kernel does not
 //! call these functions: it evaluates the same formulas eight pairs at a time
 //! on lanes (with fused multiply-adds and a few products reordered, so the

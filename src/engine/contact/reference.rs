@@ -5,7 +5,7 @@
 //! [`pair`] computes what `forces::compute` computes for one pair: the force
 //! and torques, the history it writes back (ξ, bond state, θ_r), what the
 //! dissipative laws took, and the pair's share of the kernel's counts and
-//! virial. `tests/reference_laws.rs` compares the two pair by pair over
+//! virial. `tests/engine/reference_laws.rs` compares the two pair by pair over
 //! random pairs in every regime; they differ only by rounding (the kernel
 //! fuses `a b + c` and orders some products differently). A law that the
 //! scene switches off is not evaluated, and the history it owns is left as

@@ -3,12 +3,10 @@
 //! stored; a job started from it gives the samples of the job computed whole,
 //! bit for bit, and a stored prefix that does not verify is never used.
 
-mod common;
-
 use std::path::Path;
 
-use common::cli::{count, samples_hash};
-use common::{run_to_end, same_samples, short_job};
+use crate::common::cli::{count, samples_hash};
+use crate::common::{run_to_end, same_samples, short_job};
 use rusqlite::Connection;
 use sweep::engine::{Sample, Simulation};
 
@@ -107,7 +105,7 @@ fn spec(dir: &Path, name: &str, rates: &str) -> String {
 fn run(spec: &str, db: &Path, extra: &[&str]) -> String {
     let mut args = vec!["run", spec, "--db", db.to_str().unwrap()];
     args.extend_from_slice(extra);
-    common::cli::succeeds(&args).1
+    crate::common::cli::succeeds(&args).1
 }
 
 #[test]
