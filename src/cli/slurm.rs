@@ -14,7 +14,6 @@ use crate::engine::MODEL_VERSION;
 use crate::runner::report::{human_duration, Reporter};
 use crate::runner::{self, adaptive, Event, RunOptions};
 use crate::slurm::{self, Manifest, ManifestJob, ManifestTask, Progress, ScriptOptions, TaskState};
-use crate::store::prefixes::StoredPrefix;
 use crate::store::shards::{shard_path, MergeOutcome, Submission, TaskJob};
 use crate::store::{JobRow, JobStatus, Store};
 use crate::sweep::{Campaign, Job, SweepSpec};
@@ -287,7 +286,7 @@ pub fn submit(args: &SubmitArgs) -> anyhow::Result<std::process::ExitCode> {
         .as_mut()
         .expect("a real submission opens the store");
     let campaign_id = state.campaign_id.expect("registered");
-    seed_shards(store, &campaign, &known.jobs, &files.manifest)?;
+    crate::slurm::seed::seed_shards(store, &campaign, &known.jobs, &files.manifest)?;
     submit_array(store, campaign_id, &db, args, &files)?;
     Ok(std::process::ExitCode::SUCCESS)
 }
@@ -603,39 +602,6 @@ fn print_dry_run(files: &SubmissionFiles) -> anyhow::Result<()> {
     out!("{}", files.script);
     outln!("---");
     outln!("dry run: nothing submitted");
-    Ok(())
-}
-
-/// Each task's shard, made here (one writer per file from now on: the
-/// task): the campaign and its jobs, with the checkpoints to resume from.
-fn seed_shards(
-    store: &Store,
-    campaign: &Campaign,
-    jobs: &[Job],
-    manifest: &Manifest,
-) -> anyhow::Result<()> {
-    let by_id: HashMap<&str, &Job> = jobs.iter().map(|j| (j.id.as_str(), j)).collect();
-    for t in &manifest.tasks {
-        let mut shard = Store::open(&t.shard)?;
-        let mut part = campaign.clone();
-        part.jobs = t
-            .jobs
-            .iter()
-            .map(|j| by_id[j.id.as_str()].clone())
-            .collect();
-        shard.register(&part)?;
-        for j in &t.jobs {
-            if let Some((step, phase, bytes)) = store.checkpoint_with_phase(&j.id)? {
-                shard.seed_checkpoint(&j.id, step, &phase, &bytes)?;
-            } else if let Some(p) = by_id[j.id.as_str()].params.prefix() {
-                // The task's jobs start from their seeds' prefixes where this
-                // database holds them (verified; insert_prefix keeps one each).
-                if let StoredPrefix::Verified(record) = store.prefix(&p.id)? {
-                    shard.insert_prefix(&record)?;
-                }
-            }
-        }
-    }
     Ok(())
 }
 

@@ -5,8 +5,11 @@
 //! shard database and reports its progress through its own JSON file; the
 //! store merges the shards (`store::shards`).
 //!
-//! This module depends on `sweep` (jobs) and `provenance` only: it does not
-//! speak SQL and does not run the engine.
+//! This module depends on `sweep` (jobs), `provenance` and, to seed the
+//! shards (`seed.rs`), `store`: it speaks no SQL of its own and does not run
+//! the engine.
+
+pub mod seed;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
