@@ -47,12 +47,37 @@ pub enum Format {
 }
 
 impl Format {
-    /// From the file's content: CSV starts with `#` or `x_nm`, anything else
-    /// is read as a LAMMPS data file.
+    /// From the file's whole header, not its first character: a LAMMPS data
+    /// file's first line is a title of free text (it may begin with `#`, or
+    /// read `x_nm,y_nm`), so the format is LAMMPS when a later line holds
+    /// what only its header holds (comments stripped): `N atoms`, the
+    /// `xlo xhi` box line, or the `Atoms` section keyword. Else CSV when its
+    /// first line that is not a comment is the `x_nm,y_nm` header or a
+    /// `# side_nm =` line is there; anything else is read as LAMMPS, whose
+    /// errors then say what its header lacks.
     fn sniff(text: &str) -> Format {
-        let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
-        let first = first.trim_start();
-        if first.starts_with('#') || first.starts_with("x_nm") {
+        let lammps_line = |line: &str| {
+            let words: Vec<&str> = content(line).split_whitespace().collect();
+            matches!(
+                words.as_slice(),
+                [_, "atoms"] | [_, _, "xlo", "xhi"] | ["Atoms"]
+            )
+        };
+        if text.lines().skip(1).any(lammps_line) {
+            return Format::Lammps;
+        }
+        let csv_header = text
+            .lines()
+            .map(content)
+            .find(|c| !c.is_empty())
+            .is_some_and(|c| c.starts_with("x_nm"));
+        let side_comment = text.lines().any(|l| {
+            l.trim_start()
+                .strip_prefix('#')
+                .and_then(|c| c.split_once('='))
+                .is_some_and(|(key, _)| key.trim() == "side_nm")
+        });
+        if csv_header || side_comment {
             Format::Csv
         } else {
             Format::Lammps

@@ -328,6 +328,23 @@ fn bad_csv_files_are_refused_naming_the_file_and_the_line() {
     }
 }
 
+/// `sweep structure` of seed 4 (N = 120, the jobs of `simulate`) in `format`, into `dir`.
+fn export_seed4(dir: &Path, format: &str) -> std::path::PathBuf {
+    let file = dir.join(format!("seed4.{format}"));
+    succeeds(&[
+        "structure",
+        "--seed",
+        "4",
+        "--particles",
+        "120",
+        "--format",
+        format,
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    file
+}
+
 /// The trajectory of `sweep simulate` with the given extra arguments.
 fn simulate(dir: &Path, name: &str, extra: &[&str]) -> String {
     let out = dir.join(name);
@@ -351,23 +368,69 @@ fn simulate(dir: &Path, name: &str, extra: &[&str]) -> String {
     std::fs::read_to_string(out).unwrap()
 }
 
+/// A LAMMPS data file's first line is a title of free text, and a CSV may
+/// open with any comments: the format comes from the whole header, so every
+/// title reads back the same structure (a LAMMPS title beginning with `#`
+/// was once taken for a CSV).
+#[test]
+fn titles_of_every_kind_leave_the_format_and_the_structure_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let j = job(1);
+    let (x, y, side) = grown(&j);
+    let check = |name: &str, text: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text).unwrap();
+        let loaded = structure_io::read(&path, &j, Some(N))
+            .unwrap_or_else(|e| panic!("{name}: {e}\n{}", &text[..200]));
+        let s = &loaded.structure;
+        assert_eq!(s.side.to_bits(), side.to_bits(), "{name}");
+        assert_eq!(bits(&s.x), bits(&x), "{name}");
+        assert_eq!(bits(&s.y), bits(&y), "{name}");
+    };
+    let lammps = lammps_text(&j);
+    let titles = [
+        "# written by hand",
+        "#",
+        "x_nm,y_nm",
+        "# side_nm = 3",
+        "120 atoms",
+        "Atoms",
+        "0 5 xlo xhi",
+        "",
+        "   ",
+        "Alumina, 10 nm — tree of seed 1",
+    ];
+    for (k, title) in titles.iter().enumerate() {
+        check(
+            &format!("t{k}.data"),
+            &edit(&lammps, 1, |_| title.to_string()),
+        );
+    }
+    // A CSV's comments may say anything, LAMMPS's words included.
+    let csv = csv_text(&j);
+    for (k, title) in titles.iter().enumerate() {
+        let text = format!("# {title}\n# 120 atoms\n#Atoms\n{csv}");
+        check(&format!("t{k}.csv"), &text);
+        check(
+            &format!("u{k}.csv"),
+            &edit(&csv, 1, |_| format!("#{title}")),
+        );
+    }
+    // The user's case through the binary: `simulate --init` of a LAMMPS
+    // file whose title begins with `#` is the job grown from the seed.
+    let file = export_seed4(dir.path(), "lammps");
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, edit(&text, 1, |_| "# my structure".into())).unwrap();
+    let imported = simulate(dir.path(), "hash.csv", &["--init", file.to_str().unwrap()]);
+    assert_eq!(imported, simulate(dir.path(), "grown.csv", &[]));
+}
+
 #[test]
 fn simulate_from_an_exported_structure_is_the_same_job_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let grown = simulate(dir.path(), "grown.csv", &[]);
     for format in ["lammps", "csv"] {
-        let file = dir.path().join(format!("seed4.{format}"));
-        succeeds(&[
-            "structure",
-            "--seed",
-            "4",
-            "--particles",
-            "120",
-            "--format",
-            format,
-            "--out",
-            file.to_str().unwrap(),
-        ]);
+        let file = export_seed4(dir.path(), format);
         let imported = simulate(
             dir.path(),
             &format!("from-{format}.csv"),
