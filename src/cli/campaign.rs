@@ -755,6 +755,18 @@ fn print_adaptive_rules(
 }
 
 fn print_failures(rows: Vec<crate::store::JobRow>) -> anyhow::Result<()> {
+    let repaired: Vec<_> = rows.iter().filter(|j| j.integrity.is_some()).collect();
+    if !repaired.is_empty() {
+        outln!("stored states that did not verify:");
+        for j in repaired {
+            outln!(
+                "  {} (job {}): {}",
+                j.label(),
+                &j.id[..12],
+                j.integrity.as_deref().unwrap_or_default()
+            );
+        }
+    }
     let failures: Vec<_> = rows
         .into_iter()
         .filter(|j| j.status == JobStatus::Failed)
@@ -764,13 +776,9 @@ fn print_failures(rows: Vec<crate::store::JobRow>) -> anyhow::Result<()> {
     }
     outln!("failures:");
     for j in failures {
-        let label = if j.variant.is_empty() {
-            format!("{} seed {}", j.rate, j.seed)
-        } else {
-            format!("[{}] {} seed {}", j.variant, j.rate, j.seed)
-        };
         outln!(
-            "  {label} (job {}, {} attempt(s)): {}",
+            "  {} (job {}, {} attempt(s)): {}",
+            j.label(),
             &j.id[..12],
             j.attempts,
             j.error.unwrap_or_default()

@@ -407,7 +407,7 @@ fn pictures(
 fn picture(store: &Store, db: &Path, s: &SnapshotRecordOf) -> anyhow::Result<Picture> {
     let params: JobParams = serde_json::from_str(&s.params_json)
         .with_context(|| format!("{}: job {}: params_json", db.display(), s.job_id))?;
-    let bytes = store
+    let (bytes, verdict) = store
         .snapshot_state(&s.job_id, s.meta.step)?
         .with_context(|| {
             format!(
@@ -417,6 +417,13 @@ fn picture(store: &Store, db: &Path, s: &SnapshotRecordOf) -> anyhow::Result<Pic
                 s.meta.step
             )
         })?;
+    anyhow::ensure!(
+        verdict != crate::store::Verdict::Damaged,
+        "{}: job {}: its snapshot at step {} does not match its checksum (damaged): not drawn",
+        db.display(),
+        s.job_id,
+        s.meta.step
+    );
     let sim = Simulation::restore(&params, &bytes)
         .map_err(|e| anyhow::anyhow!("{}: job {}: {e}", db.display(), s.job_id))?;
     let options = packing::PictureOptions {

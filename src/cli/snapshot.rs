@@ -14,7 +14,7 @@ use crate::plot::packing::{self, ColourBy, PictureOptions};
 use crate::snapshot::Snapshot;
 use crate::store::lookup::JobRef;
 use crate::store::snapshots::SnapshotInfo;
-use crate::store::Store;
+use crate::store::{Store, StoredCheckpoint, Verdict};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SnapshotFormat {
@@ -259,13 +259,28 @@ fn collect_frames(
     };
     let mut frames = Vec::new();
     if point == "last" {
-        let Some((step, phase, bytes)) = store.checkpoint_with_phase(&job.id)? else {
+        let Some((
+            phase,
+            StoredCheckpoint {
+                step,
+                bytes,
+                verdict,
+            },
+        )) = store.checkpoint_with_phase(&job.id)?
+        else {
             bail!(
                 "{}: job {} has no checkpoint yet (it has not run): nothing to export",
                 db.display(),
                 describe(job)
             );
         };
+        if verdict == Verdict::Damaged {
+            bail!(
+                "{}: job {}: its checkpoint at step {step} does not match its checksum (the stored bytes are damaged): not exported; `sweep run` restarts the job",
+                db.display(),
+                describe(job)
+            );
+        }
         let sim = restore(&bytes)?;
         frames.push((
             Snapshot::of(&sim, &job.id),
@@ -273,14 +288,23 @@ fn collect_frames(
         ));
     } else {
         for SnapshotInfo { meta: info, .. } in select_points(db, job, recorded, point)? {
-            let bytes = store.snapshot_state(&job.id, info.step)?.with_context(|| {
-                format!(
-                    "{}: job {}: snapshot at step {}",
+            let (bytes, verdict) =
+                store.snapshot_state(&job.id, info.step)?.with_context(|| {
+                    format!(
+                        "{}: job {}: snapshot at step {}",
+                        db.display(),
+                        job.id,
+                        info.step
+                    )
+                })?;
+            if verdict == Verdict::Damaged {
+                bail!(
+                    "{}: job {}: its snapshot at step {} does not match its checksum (the stored bytes are damaged): not drawn",
                     db.display(),
-                    job.id,
+                    describe(job),
                     info.step
-                )
-            })?;
+                );
+            }
             let sim = restore(&bytes)?;
             frames.push((
                 Snapshot::of(&sim, &job.id),

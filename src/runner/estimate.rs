@@ -145,12 +145,7 @@ pub fn time_left(rows: &[JobRow], workers: usize) -> Option<TimeLeft> {
         .filter(|r| matches!(r.status, JobStatus::Pending | JobStatus::Running))
     {
         let per = speed(&|o| o.variant == r.variant && o.rate == r.rate).unwrap_or(overall);
-        let label = if r.variant.is_empty() {
-            format!("{} seed {}", r.rate, r.seed)
-        } else {
-            format!("[{}] {} seed {}", r.variant, r.rate, r.seed)
-        };
-        left.push(((r.cost - done_work(r)) * per, label));
+        left.push(((r.cost - done_work(r)) * per, r.label()));
     }
     let (longest, longest_job) = left
         .iter()

@@ -128,6 +128,9 @@ pub(crate) enum DbMsg {
         /// its own, None when it resumes its own checkpoint (the record stays).
         prefix: Option<Option<String>>,
     },
+    /// A job's stored state did not verify: discard its samples, snapshots
+    /// and checkpoint (one transaction) before it starts again.
+    Discard { id: String, why: String },
     /// A shared prefix a job computed, to store unless one is there.
     Prefix(crate::store::prefixes::PrefixRecord),
     /// Register jobs an adaptive rule added.
@@ -169,13 +172,9 @@ pub fn default_workers() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-/// "rate seed S" or "variant rate seed S".
+/// "rate seed S" or "[variant] rate seed S" ([`crate::sweep::job_label`]).
 pub fn job_label(job: &Job) -> String {
-    if job.variant.is_empty() {
-        format!("{} seed {}", job.rate, job.seed)
-    } else {
-        format!("[{}] {} seed {}", job.variant, job.rate, job.seed)
-    }
+    crate::sweep::job_label(&job.variant, &job.rate, job.seed)
 }
 
 /// The tasks of `jobs` that still have to run, longest first (by estimated
@@ -665,6 +664,7 @@ fn known_rows(
                     wall_seconds: 0.0,
                     cpu_seconds: 0.0,
                     particles: j.params.particles,
+                    integrity: None,
                 },
             );
         }

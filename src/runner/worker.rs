@@ -15,7 +15,8 @@ use crate::engine::Sample;
 use crate::engine::{EngineError, Simulation};
 use crate::store::prefixes::{PrefixRecord, StoredPrefix};
 use crate::store::snapshots::{SnapshotMeta, SnapshotRecord};
-use crate::store::{JobProgress, JobTime, Store};
+use crate::store::{JobProgress, JobTime, Store, Verdict};
+use crate::sweep::Job;
 
 /// CPU time of the calling thread, in seconds (0 where the OS does not say).
 pub(crate) fn thread_cpu_seconds() -> f64 {
@@ -271,7 +272,14 @@ fn begin(
         prefix,
         samples,
         warning,
+        discard,
     } = start(reader, task, shared_prefixes)?;
+    if let Some(why) = discard {
+        let _ = db_tx.send(DbMsg::Discard {
+            id: task.job.id.clone(),
+            why,
+        });
+    }
     let _ = db_tx.send(DbMsg::Start {
         id: task.job.id.clone(),
         new_attempt: task.new_attempt,
@@ -298,8 +306,11 @@ struct Start {
     /// The shared prefix it starts from.
     prefix: Option<String>,
     samples: Vec<Sample>,
-    /// Why a stored prefix was not used.
+    /// What the reporters should hear of the start (a stored state that was
+    /// not used, or not verified).
     warning: Option<String>,
+    /// Why the job's stored progress must go first (its checkpoint did not verify).
+    discard: Option<String>,
 }
 
 /// Restore the job from its last checkpoint; else, when `shared_prefixes`,
@@ -307,6 +318,43 @@ struct Start {
 /// records no snapshot inside it; else a fresh start.
 fn start(reader: &Store, task: &Task, shared_prefixes: bool) -> Result<Start, String> {
     let job = &task.job;
+    let mut discard = None;
+    if let Some(c) = reader.checkpoint(&job.id).map_err(|e| e.to_string())? {
+        if c.verdict == Verdict::Damaged {
+            // Never resumed from: the job starts again (from its prefix if
+            // one verifies), its stored samples discarded with the state.
+            discard = Some(format!(
+                "its checkpoint at step {} did not match its checksum: its stored samples were discarded and it restarted",
+                c.step
+            ));
+        } else {
+            return Ok(Start {
+                sim: Simulation::restore(&job.params, &c.bytes).map_err(|e| e.to_string())?,
+                resumed_at: Some(c.step),
+                prefix: None,
+                samples: Vec::new(),
+                warning: (c.verdict == Verdict::Unverified).then(|| {
+                    format!("its checkpoint at step {} has no checksum (it was stored before sweep kept them): resumed unverified", c.step)
+                }),
+                discard: None,
+            });
+        }
+    }
+    let mut start = start_afresh(reader, job, shared_prefixes)?;
+    if let Some(why) = discard {
+        start.warning = Some(match start.warning {
+            Some(w) => format!("{why}; {w}"),
+            None => why.clone(),
+        });
+        start.discard = Some(why);
+    }
+    Ok(start)
+}
+
+/// A job's start without a checkpoint of its own: from its seed's stored
+/// prefix when `shared_prefixes`, one verifies and the job records no
+/// snapshot inside it; else fresh.
+fn start_afresh(reader: &Store, job: &Job, shared_prefixes: bool) -> Result<Start, String> {
     let fresh = |warning| {
         Ok(Start {
             sim: Simulation::new(&job.params).map_err(|e| e.to_string())?,
@@ -314,17 +362,9 @@ fn start(reader: &Store, task: &Task, shared_prefixes: bool) -> Result<Start, St
             prefix: None,
             samples: Vec::new(),
             warning,
+            discard: None,
         })
     };
-    if let Some((step, bytes)) = reader.checkpoint(&job.id).map_err(|e| e.to_string())? {
-        return Ok(Start {
-            sim: Simulation::restore(&job.params, &bytes).map_err(|e| e.to_string())?,
-            resumed_at: Some(step),
-            prefix: None,
-            samples: Vec::new(),
-            warning: None,
-        });
-    }
     let Some(prefix) = job.params.prefix().filter(|_| shared_prefixes) else {
         return fresh(None);
     };
@@ -369,6 +409,7 @@ fn start(reader: &Store, task: &Task, shared_prefixes: bool) -> Result<Start, St
         prefix: Some(prefix.id.clone()),
         samples,
         warning: None,
+        discard: None,
     })
 }
 
@@ -425,6 +466,7 @@ pub(crate) fn writer_loop(
                 None,
             ),
             DbMsg::Prefix(prefix) => (store.insert_prefix(&prefix).map(|_| ()), None),
+            DbMsg::Discard { id, why } => (store.discard_progress(&id, &why), None),
             DbMsg::AddJobs { campaign_id, jobs } => (store.add_jobs(campaign_id, &jobs), None),
             DbMsg::Checkpoint {
                 index,

@@ -7,14 +7,16 @@ use std::collections::HashMap;
 
 use super::Manifest;
 use crate::store::prefixes::StoredPrefix;
-use crate::store::{Store, StoreError};
+use crate::store::{Store, StoreError, Verdict};
 use crate::sweep::{Campaign, Job};
 
 /// Make every task's shard of `manifest`: its share of `jobs` registered
 /// under `campaign`, each with its checkpoint in `store` if it has one, else
-/// its seed's shared prefix if `store` holds one that verifies.
+/// its seed's shared prefix if `store` holds one that verifies. A checkpoint
+/// that does not verify is never seeded: the job's progress in `store` is
+/// discarded (its row says why) and the job starts again in its task.
 pub fn seed_shards(
-    store: &Store,
+    store: &mut Store,
     campaign: &Campaign,
     jobs: &[Job],
     manifest: &Manifest,
@@ -30,8 +32,18 @@ pub fn seed_shards(
             .collect();
         shard.register(&part)?;
         for j in &t.jobs {
-            if let Some((step, phase, bytes)) = store.checkpoint_with_phase(&j.id)? {
-                shard.seed_checkpoint(&j.id, step, &phase, &bytes)?;
+            let checkpoint = match store.checkpoint_with_phase(&j.id)? {
+                Some((_, c)) if c.verdict == Verdict::Damaged => {
+                    store.discard_progress(
+                        &j.id,
+                        &format!("its checkpoint at step {} did not match its checksum when sweep submit read it: its stored samples were discarded and it starts again", c.step),
+                    )?;
+                    None
+                }
+                c => c,
+            };
+            if let Some((phase, c)) = checkpoint {
+                shard.seed_checkpoint(&j.id, c.step, &phase, &c.bytes)?;
             } else if let Some(p) = by_id[j.id.as_str()].params.prefix() {
                 // insert_prefix keeps one copy of a prefix that several of
                 // the task's jobs share.

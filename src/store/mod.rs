@@ -21,6 +21,41 @@ pub mod report;
 pub mod shards;
 pub mod snapshots;
 
+/// The checksum a stored state carries: BLAKE3 of its bytes, hex.
+pub(crate) fn checksum(bytes: &[u8]) -> String {
+    blake3::hash(bytes).to_hex().to_string()
+}
+
+/// What a stored state's checksum says of its bytes.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// They match the checksum written with them.
+    Verified,
+    /// Written before sweep kept checksums: nothing to check them against.
+    Unverified,
+    /// They do not match: never restored.
+    Damaged,
+}
+
+impl Verdict {
+    /// The verdict on `bytes` stored with `sum` (None: no checksum).
+    pub fn of(bytes: &[u8], sum: Option<&str>) -> Verdict {
+        match sum {
+            None => Verdict::Unverified,
+            Some(s) if s == checksum(bytes) => Verdict::Verified,
+            Some(_) => Verdict::Damaged,
+        }
+    }
+}
+
+/// A job's stored checkpoint and what its checksum says.
+#[derive(Clone, Debug)]
+pub struct StoredCheckpoint {
+    pub step: u64,
+    pub bytes: Vec<u8>,
+    pub verdict: Verdict,
+}
+
 /// A finite value, or SQL NULL (NaN and ±∞ are not stored as numbers).
 fn fin(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
@@ -41,6 +76,7 @@ pub fn migrations() -> Migrations<'static> {
         M::up(include_str!("../../migrations/0007_slurm.sql")),
         M::up(include_str!("../../migrations/0008_snapshots.sql")),
         M::up(include_str!("../../migrations/0009_prefixes.sql")),
+        M::up(include_str!("../../migrations/0010_checksums.sql")),
     ])
 }
 
@@ -122,9 +158,16 @@ pub struct JobRow {
     pub cpu_seconds: f64,
     /// N, the particles of the job.
     pub particles: usize,
+    /// What was found wrong with its stored state, and done (`jobs.integrity`).
+    pub integrity: Option<String>,
 }
 
 impl JobRow {
+    /// "rate seed S" or "[variant] rate seed S".
+    pub fn label(&self) -> String {
+        crate::sweep::job_label(&self.variant, &self.rate, self.seed)
+    }
+
     /// Steps done (at the last checkpoint) times N.
     pub fn particle_steps_done(&self) -> f64 {
         self.steps as f64 * self.particles as f64
@@ -397,7 +440,7 @@ impl Store {
             .conn
             .prepare_cached(
                 "SELECT j.id, cj.variant, cj.rate, j.seed, j.status, j.attempts, j.error, j.steps, j.total_steps, j.cost,
-                        j.wall_seconds, j.cpu_seconds, j.particles
+                        j.wall_seconds, j.cpu_seconds, j.particles, j.integrity
                  FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
                  LEFT JOIN variants v ON v.campaign_id = cj.campaign_id AND v.variant = cj.variant
                  WHERE cj.campaign_id = ?1 ORDER BY v.position, cj.rate, j.seed",
@@ -419,6 +462,7 @@ impl Store {
                     wall_seconds: r.get(10)?,
                     cpu_seconds: r.get(11)?,
                     particles: r.get::<_, i64>(12)? as usize,
+                    integrity: r.get(13)?,
                 })
             })
             .map_err(|e| self.sql(e))?;
@@ -471,15 +515,43 @@ impl Store {
     }
 
     /// The latest checkpoint of a job: (step, bytes).
-    pub fn checkpoint(&self, job_id: &str) -> Result<Option<(u64, Vec<u8>)>> {
+    pub fn checkpoint(&self, job_id: &str) -> Result<Option<StoredCheckpoint>> {
         self.conn
             .query_row(
-                "SELECT step, bytes FROM checkpoints WHERE job_id = ?1",
+                "SELECT step, bytes, checksum FROM checkpoints WHERE job_id = ?1",
                 [job_id],
-                |r| Ok((r.get::<_, i64>(0)? as u64, r.get(1)?)),
+                |r| {
+                    let bytes: Vec<u8> = r.get(1)?;
+                    let sum: Option<String> = r.get(2)?;
+                    Ok(StoredCheckpoint {
+                        step: r.get::<_, i64>(0)? as u64,
+                        verdict: Verdict::of(&bytes, sum.as_deref()),
+                        bytes,
+                    })
+                },
             )
             .optional()
             .map_err(|e| self.sql(e))
+    }
+
+    /// One transaction: a job whose stored state did not verify starts
+    /// again. Its samples, snapshots and checkpoint go, its steps return to
+    /// zero, and its row says why (`jobs.integrity`).
+    pub fn discard_progress(&mut self, job_id: &str, why: &str) -> Result<()> {
+        self.transaction(|tx| {
+            for table in ["samples", "snapshots", "checkpoints"] {
+                tx.execute(&format!("DELETE FROM {table} WHERE job_id = ?1"), [job_id])?;
+            }
+            tx.execute(
+                &format!(
+                    "UPDATE jobs SET steps = 0, wall_seconds = 0, cpu_seconds = 0, prefix_id = NULL,
+                        integrity = {} || ' ' || ?2 WHERE id = ?1",
+                    now_sql()
+                ),
+                params![job_id, why],
+            )?;
+            Ok(())
+        })
     }
 
     /// Mark a job running on `host` (one more attempt when it starts afresh or
@@ -727,12 +799,12 @@ fn write_progress(
     snapshots::insert_snapshots(tx, job_id, progress.snapshots)?;
     tx.execute(
         &format!(
-            "INSERT INTO checkpoints (job_id, step, phase, bytes, created_at) VALUES (?1, ?2, ?3, ?4, {})
+            "INSERT INTO checkpoints (job_id, step, phase, bytes, checksum, created_at) VALUES (?1, ?2, ?3, ?4, ?5, {})
              ON CONFLICT (job_id) DO UPDATE SET step = excluded.step, phase = excluded.phase,
-                bytes = excluded.bytes, created_at = excluded.created_at",
+                bytes = excluded.bytes, checksum = excluded.checksum, created_at = excluded.created_at",
             now_sql()
         ),
-        params![job_id, progress.step as i64, phase, progress.state],
+        params![job_id, progress.step as i64, phase, progress.state, checksum(progress.state)],
     )?;
     Ok(())
 }

@@ -234,12 +234,24 @@ impl Store {
     }
 
     /// The latest checkpoint of a job with its phase: (step, phase, bytes).
-    pub fn checkpoint_with_phase(&self, job_id: &str) -> Result<Option<(u64, String, Vec<u8>)>> {
+    pub fn checkpoint_with_phase(
+        &self,
+        job_id: &str,
+    ) -> Result<Option<(String, super::StoredCheckpoint)>> {
         self.conn
             .query_row(
-                "SELECT step, phase, bytes FROM checkpoints WHERE job_id = ?1",
+                "SELECT step, phase, bytes, checksum FROM checkpoints WHERE job_id = ?1",
                 [job_id],
-                |r| Ok((r.get::<_, i64>(0)? as u64, r.get(1)?, r.get(2)?)),
+                |r| {
+                    let bytes: Vec<u8> = r.get(2)?;
+                    let sum: Option<String> = r.get(3)?;
+                    let checkpoint = super::StoredCheckpoint {
+                        step: r.get::<_, i64>(0)? as u64,
+                        verdict: super::Verdict::of(&bytes, sum.as_deref()),
+                        bytes,
+                    };
+                    Ok((r.get(1)?, checkpoint))
+                },
             )
             .optional()
             .map_err(|e| self.sql(e))
@@ -548,8 +560,8 @@ fn copy_newer_checkpoint(tx: &rusqlite::Transaction, j: &ShardJob) -> rusqlite::
         return Ok(false);
     }
     tx.execute(
-        "INSERT OR REPLACE INTO main.checkpoints (job_id, step, phase, bytes, created_at)
-         SELECT job_id, step, phase, bytes, created_at FROM shard.checkpoints WHERE job_id = ?1",
+        "INSERT OR REPLACE INTO main.checkpoints (job_id, step, phase, bytes, checksum, created_at)
+         SELECT job_id, step, phase, bytes, checksum, created_at FROM shard.checkpoints WHERE job_id = ?1",
         [&j.id],
     )?;
     Ok(true)

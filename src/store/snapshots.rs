@@ -4,7 +4,7 @@
 
 use rusqlite::{params, OptionalExtension};
 
-use super::{Result, Store};
+use super::{Result, Store, Verdict};
 
 /// What a stored snapshot is: its step and what it marks.
 #[derive(Clone, Debug, PartialEq)]
@@ -43,8 +43,8 @@ pub(super) fn insert_snapshots(
     snapshots: &[SnapshotRecord],
 ) -> rusqlite::Result<()> {
     let mut insert = tx.prepare_cached(
-        "INSERT INTO snapshots (job_id, step, phase, label, density, time_ns, particles, state)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8)",
+        "INSERT INTO snapshots (job_id, step, phase, label, density, time_ns, particles, state, checksum)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
     )?;
     for s in snapshots {
         let m = &s.meta;
@@ -57,6 +57,7 @@ pub(super) fn insert_snapshots(
             m.time_ns,
             m.particles as i64,
             s.state,
+            super::checksum(&s.state),
         ])?;
     }
     Ok(())
@@ -66,8 +67,8 @@ pub(super) fn insert_snapshots(
 /// (schema `shard`) past the last one the campaign holds for the job.
 pub(super) fn copy_from_shard(tx: &rusqlite::Transaction, job_id: &str) -> rusqlite::Result<usize> {
     tx.execute(
-        "INSERT INTO main.snapshots (job_id, step, phase, label, density, time_ns, particles, state)
-         SELECT job_id, step, phase, label, density, time_ns, particles, state FROM shard.snapshots
+        "INSERT INTO main.snapshots (job_id, step, phase, label, density, time_ns, particles, state, checksum)
+         SELECT job_id, step, phase, label, density, time_ns, particles, state, checksum FROM shard.snapshots
          WHERE job_id = ?1
            AND step > (SELECT COALESCE(MAX(step), -1) FROM main.snapshots WHERE job_id = ?1)
          ORDER BY step",
@@ -111,12 +112,18 @@ impl Store {
     }
 
     /// The stored state of the job's snapshot at `step`.
-    pub fn snapshot_state(&self, job_id: &str, step: u64) -> Result<Option<Vec<u8>>> {
+    /// A snapshot's state, and what its checksum says of it.
+    pub fn snapshot_state(&self, job_id: &str, step: u64) -> Result<Option<(Vec<u8>, Verdict)>> {
         self.conn
             .query_row(
-                "SELECT state FROM snapshots WHERE job_id = ?1 AND step = ?2",
+                "SELECT state, checksum FROM snapshots WHERE job_id = ?1 AND step = ?2",
                 params![job_id, step as i64],
-                |r| r.get(0),
+                |r| {
+                    let state: Vec<u8> = r.get(0)?;
+                    let sum: Option<String> = r.get(1)?;
+                    let verdict = Verdict::of(&state, sum.as_deref());
+                    Ok((state, verdict))
+                },
             )
             .optional()
             .map_err(|e| self.sql(e))

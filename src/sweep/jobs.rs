@@ -33,6 +33,16 @@ pub struct Job {
     pub snapshots: SnapshotRequest,
 }
 
+/// How a job is named to users: "rate seed S", or "[variant] rate seed S"
+/// in a campaign with axes.
+pub fn job_label(variant: &str, rate: &str, seed: u64) -> String {
+    if variant.is_empty() {
+        format!("{rate} seed {seed}")
+    } else {
+        format!("[{variant}] {rate} seed {seed}")
+    }
+}
+
 /// A loaded campaign: the spec as given, resolved, and its jobs.
 #[derive(Clone, Debug)]
 pub struct Campaign {

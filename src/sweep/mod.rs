@@ -6,5 +6,5 @@ pub mod jobs;
 pub mod spec;
 
 pub use axes::{Scene, Variant};
-pub use jobs::{Campaign, Job};
+pub use jobs::{job_label, Campaign, Job};
 pub use spec::{AdaptiveSeeds, RateSpec, SeedSelection, SpecError, SweepSpec};

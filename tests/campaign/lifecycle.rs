@@ -115,6 +115,84 @@ fn sigkill_mid_job_then_resume_gives_identical_samples() {
     assert_eq!(samples_hash(&db), samples_hash(&reference));
 }
 
+/// A checkpoint whose bytes no longer match their checksum is never resumed
+/// from: the job starts again, its stored samples discarded in the same
+/// transaction, the log, stderr, the job's row and `status` say so, and the
+/// campaign's samples are those of an uninterrupted run.
+#[test]
+fn a_damaged_checkpoint_restarts_its_job_and_the_samples_are_still_right() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = temp_db(&dir, "reference.sqlite");
+    run_to_completion(&reference, &["--jobs", "2"]);
+
+    let db = temp_db(&dir, "damaged.sqlite");
+    let db_arg = db.to_str().unwrap().to_string();
+    let mut child = sweep_child(&["run", SMOKE, "--db", &db_arg, "--checkpoint-every", "0.05"]);
+    wait_for_lines(&mut stderr_lines(&mut child), "checkpoint ", 3);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let conn = Connection::open(&db).unwrap();
+    let (id, step, mut bytes): (String, i64, Vec<u8>) = conn
+        .query_row(
+            "SELECT c.job_id, c.step, c.bytes FROM checkpoints c JOIN jobs j ON j.id = c.job_id
+             WHERE j.status != 'done' AND c.step > 0 ORDER BY c.step DESC LIMIT 1",
+            [],
+            |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
+        )
+        .expect("a job was mid-run when killed");
+    let samples_before = count(
+        &db,
+        &format!("SELECT COUNT(*) FROM samples WHERE job_id = '{id}'"),
+    );
+    assert!(samples_before > 0);
+    for k in [bytes.len() / 3, bytes.len() / 2, bytes.len() - 9] {
+        bytes[k] ^= 0x01;
+    }
+    conn.execute(
+        "UPDATE checkpoints SET bytes = ?2 WHERE job_id = ?1",
+        rusqlite::params![id, bytes],
+    )
+    .unwrap();
+    drop(conn);
+
+    let err = run_to_completion(&db, &[]);
+    assert!(
+        err.contains(&format!(
+            "its checkpoint at step {step} did not match its checksum"
+        )),
+        "{err}"
+    );
+    let log = std::fs::read_to_string(db.with_extension("log")).unwrap();
+    assert!(log.contains("did not match its checksum"), "{log}");
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"),
+        8
+    );
+    assert_eq!(
+        count(
+            &db,
+            &format!(
+                "SELECT COUNT(*) FROM jobs WHERE id = '{id}' AND integrity LIKE '%restarted%'"
+            )
+        ),
+        1
+    );
+    assert_eq!(
+        count(&db, "SELECT COUNT(*) FROM jobs WHERE integrity IS NOT NULL"),
+        1
+    );
+    assert_eq!(samples_hash(&db), samples_hash(&reference));
+    let status = sweep()
+        .args(["status", "--db", db.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let status = String::from_utf8(status.stdout).unwrap();
+    assert!(
+        status.contains("stored states that did not verify") && status.contains(&id[..12]),
+        "{status}"
+    );
+}
+
 #[test]
 fn ctrl_c_checkpoints_and_says_how_to_resume() {
     let dir = tempfile::tempdir().unwrap();

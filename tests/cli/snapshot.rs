@@ -430,3 +430,68 @@ fn simulate_writes_its_snapshots_as_files_with_an_index() {
         "{e}"
     );
 }
+
+/// Flip one byte in the middle of a stored blob.
+fn flip_byte(db: &std::path::Path, table: &str, column: &str, filter: &str) {
+    let conn = Connection::open(db).unwrap();
+    let (rowid, mut bytes): (i64, Vec<u8>) = conn
+        .query_row(
+            &format!("SELECT rowid, {column} FROM {table} WHERE {filter}"),
+            [],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )
+        .unwrap();
+    let k = bytes.len() / 2;
+    bytes[k] ^= 0x04;
+    conn.execute(
+        &format!("UPDATE {table} SET {column} = ?2 WHERE rowid = ?1"),
+        rusqlite::params![rowid, bytes],
+    )
+    .unwrap();
+}
+
+/// A snapshot whose bytes no longer match their checksum is reported and
+/// never drawn or exported; its neighbours still are, and so is the job's
+/// last state (a damaged checkpoint is refused the same way).
+#[test]
+fn a_damaged_snapshot_is_reported_and_never_drawn() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = smoke_with_snapshots(dir.path());
+    let db = dir.path().join("snap.sqlite");
+    let db_s = db.to_str().unwrap();
+    succeeds(&["run", spec.to_str().unwrap(), "--db", db_s]);
+    let id: String = Connection::open(&db)
+        .unwrap()
+        .query_row(
+            "SELECT j.id FROM jobs j JOIN campaign_jobs cj ON cj.job_id = j.id
+             WHERE cj.rate = 's2' AND j.seed = 2",
+            [],
+            |r| r.get(0),
+        )
+        .unwrap();
+    flip_byte(
+        &db,
+        "snapshots",
+        "state",
+        &format!("job_id = '{id}' AND label = 'rho=0.8'"),
+    );
+    let png = dir.path().join("p.png");
+    let png_s = png.to_str().unwrap();
+    let e = fails(&[
+        "snapshot", "--db", db_s, "--job", &id, "--point", "rho=0.8", "--png", png_s,
+    ]);
+    assert!(
+        e.contains("does not match its checksum") && e.contains("not drawn"),
+        "{e}"
+    );
+    assert!(!png.exists());
+    succeeds(&[
+        "snapshot", "--db", db_s, "--job", &id, "--point", "rho=0.7", "--png", png_s,
+    ]);
+    assert!(png.exists());
+    // The last state, from the job's checkpoint.
+    succeeds(&["snapshot", "--db", db_s, "--job", &id, "--point", "last"]);
+    flip_byte(&db, "checkpoints", "bytes", &format!("job_id = '{id}'"));
+    let e = fails(&["snapshot", "--db", db_s, "--job", &id, "--point", "last"]);
+    assert!(e.contains("does not match its checksum"), "{e}");
+}
