@@ -10,3 +10,8 @@ ALTER TABLE snapshots ADD COLUMN checksum TEXT;
 -- (NULL: nothing), e.g. a checkpoint that did not verify, after which the
 -- job was restarted and its stored samples discarded.
 ALTER TABLE jobs ADD COLUMN integrity TEXT;
+
+-- A finished job's samples_hash: BLAKE3 over every column of every sample
+-- of the job, in step order, numbers by their bits (store::verify), written
+-- when the job finishes; `sweep merge` and `sweep verify` check it.
+ALTER TABLE jobs ADD COLUMN samples_hash TEXT;

@@ -106,18 +106,7 @@ pub fn select(
     let db = store.path();
     let Some((id, name)) = store.find_campaign(campaign)? else {
         match campaign {
-            Some(c) => {
-                let names = store.campaign_names()?;
-                anyhow::bail!(
-                    "{}: --campaign: no campaign named {c:?} (campaigns: {})",
-                    db.display(),
-                    if names.is_empty() {
-                        "none yet".into()
-                    } else {
-                        names.join(", ")
-                    }
-                )
-            }
+            Some(c) => anyhow::bail!("{}", super::campaign_not_found(store, c)?),
             None => anyhow::bail!(
                 "{}: no campaign yet (run `sweep run SPEC` first)",
                 db.display()

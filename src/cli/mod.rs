@@ -41,6 +41,7 @@ pub mod simulate;
 pub mod slurm;
 pub mod snapshot;
 pub mod structure;
+pub mod verify;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -133,6 +134,10 @@ pub enum Command {
     /// Export a job's state at its last checkpoint (its final state once
     /// done): LAMMPS dump, extended XYZ or CSV.
     Snapshot(snapshot::SnapshotArgs),
+    /// Check that the database holds what was computed: SQLite's checks,
+    /// stored states' checksums, samples against their hashes, and (with
+    /// --replay) finished jobs run again, bit for bit.
+    Verify(verify::VerifyArgs),
 }
 
 /// Exit status of a `sweep run` that finished with some jobs failed (the
@@ -165,6 +170,7 @@ pub fn run(cli: Cli) -> anyhow::Result<std::process::ExitCode> {
         Command::Report(args) => ok(report::run(&args)),
         Command::Structure(args) => ok(structure::run(&args)),
         Command::Snapshot(args) => ok(snapshot::run(&args)),
+        Command::Verify(args) => verify::run(&args),
     }
 }
 
@@ -233,6 +239,20 @@ pub fn resolve_db(db: &Option<PathBuf>) -> anyhow::Result<PathBuf> {
 }
 
 /// The pool size: `--jobs N`, or the available cores.
+/// The one message for a `--campaign` that names no campaign of `store`.
+pub fn campaign_not_found(store: &crate::store::Store, name: &str) -> anyhow::Result<String> {
+    let names = store.campaign_names()?;
+    Ok(format!(
+        "{}: --campaign: no campaign named {name:?} (campaigns: {})",
+        store.path().display(),
+        if names.is_empty() {
+            "none yet".into()
+        } else {
+            names.join(", ")
+        }
+    ))
+}
+
 pub fn workers(jobs: Option<usize>) -> anyhow::Result<usize> {
     match jobs {
         Some(0) => bail!("--jobs: must be at least 1, got 0"),

@@ -17,6 +17,7 @@ pub mod estimate;
 pub mod events;
 pub mod log;
 pub mod report;
+pub mod verify;
 mod worker;
 
 use std::path::{Path, PathBuf};

@@ -20,6 +20,7 @@ pub mod query;
 pub mod report;
 pub mod shards;
 pub mod snapshots;
+pub mod verify;
 
 /// The checksum a stored state carries: BLAKE3 of its bytes, hex.
 pub(crate) fn checksum(bytes: &[u8]) -> String {
@@ -64,20 +65,23 @@ fn fin(v: f64) -> Option<f64> {
 use crate::engine::{Sample, MODEL_VERSION};
 use crate::sweep::{Campaign, Job};
 
+/// The schema's migrations, applied in order at open; append-only.
+const MIGRATION_SQL: [&str; 10] = [
+    include_str!("../../migrations/0001_initial.sql"),
+    include_str!("../../migrations/0002_analysis.sql"),
+    include_str!("../../migrations/0003_variants.sql"),
+    include_str!("../../migrations/0004_provenance.sql"),
+    include_str!("../../migrations/0005_sliding.sql"),
+    include_str!("../../migrations/0006_ledger.sql"),
+    include_str!("../../migrations/0007_slurm.sql"),
+    include_str!("../../migrations/0008_snapshots.sql"),
+    include_str!("../../migrations/0009_prefixes.sql"),
+    include_str!("../../migrations/0010_checksums.sql"),
+];
+
 /// The schema, applied in order at open; append-only.
 pub fn migrations() -> Migrations<'static> {
-    Migrations::new(vec![
-        M::up(include_str!("../../migrations/0001_initial.sql")),
-        M::up(include_str!("../../migrations/0002_analysis.sql")),
-        M::up(include_str!("../../migrations/0003_variants.sql")),
-        M::up(include_str!("../../migrations/0004_provenance.sql")),
-        M::up(include_str!("../../migrations/0005_sliding.sql")),
-        M::up(include_str!("../../migrations/0006_ledger.sql")),
-        M::up(include_str!("../../migrations/0007_slurm.sql")),
-        M::up(include_str!("../../migrations/0008_snapshots.sql")),
-        M::up(include_str!("../../migrations/0009_prefixes.sql")),
-        M::up(include_str!("../../migrations/0010_checksums.sql")),
-    ])
+    Migrations::new(MIGRATION_SQL.iter().map(|sql| M::up(sql)).collect())
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -295,13 +299,27 @@ impl Store {
             path: path.to_path_buf(),
             source,
         };
-        let conn = Connection::open_with_flags(
-            path,
-            OpenFlags::SQLITE_OPEN_READ_ONLY
-                | OpenFlags::SQLITE_OPEN_URI
-                | OpenFlags::SQLITE_OPEN_NO_MUTEX,
-        )
-        .map_err(sql)?;
+        let open = || {
+            Connection::open_with_flags(
+                path,
+                OpenFlags::SQLITE_OPEN_READ_ONLY
+                    | OpenFlags::SQLITE_OPEN_URI
+                    | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+            )
+            .map_err(sql)
+        };
+        let mut conn = open()?;
+        // A database of an older schema (an earlier sweep wrote it) is
+        // brought up to date first, under its lock (the migrations only add),
+        // so that every read-only command reads the schema it knows.
+        let version: i64 = conn
+            .pragma_query_value(None, "user_version", |r| r.get(0))
+            .map_err(sql)?;
+        if version < MIGRATION_SQL.len() as i64 {
+            drop(conn);
+            drop(Store::open_locked(path)?);
+            conn = open()?;
+        }
         conn.pragma_update(None, "query_only", "ON").map_err(sql)?;
         conn.busy_timeout(std::time::Duration::from_secs(10))
             .map_err(sql)?;
@@ -609,6 +627,10 @@ impl Store {
                 ],
             )?;
             write_summary(tx, job_id)?;
+            tx.execute(
+                "UPDATE jobs SET samples_hash = ?2 WHERE id = ?1",
+                params![job_id, verify::samples_hash(tx, job_id)?],
+            )?;
             Ok(())
         })
     }
@@ -762,28 +784,36 @@ fn insert_jobs(tx: &rusqlite::Transaction, campaign_id: i64, jobs: &[Job]) -> ru
     Ok(())
 }
 
-/// Inside a transaction: a finished job's summary, from all its samples. Its
-/// times are those of the job computed whole: a job started from a shared
-/// prefix is charged what the prefix cost its source job.
+/// A job's summary row as computed from its samples, for every job (filter
+/// by `job_id`). Its times are those of the job computed whole: a job
+/// started from a shared prefix is charged what the prefix cost its source job.
+pub(super) const SUMMARY_SELECT: &str = "SELECT j.id AS job_id,
+    (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'compression' ORDER BY step DESC LIMIT 1)
+        AS pressure_end_compression_mpa,
+    (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'post_relax' ORDER BY step DESC LIMIT 1)
+        AS pressure_end_relaxation_mpa,
+    (SELECT MAX(pressure_mpa) FROM samples WHERE job_id = j.id) AS peak_pressure_mpa,
+    (SELECT density FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1) AS final_density,
+    (SELECT coordination FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1) AS final_coordination,
+    (SELECT bonds FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1) AS final_bonds,
+    j.wall_seconds + COALESCE(p.wall_seconds, 0) AS wall_seconds,
+    (j.wall_seconds + COALESCE(p.wall_seconds, 0)) * 1e9 / MAX(j.steps * j.particles, 1) AS ns_per_particle_step,
+    j.cpu_seconds + COALESCE(p.cpu_seconds, 0) AS cpu_seconds,
+    (j.cpu_seconds + COALESCE(p.cpu_seconds, 0)) * 1e9 / MAX(j.steps * j.particles, 1) AS cpu_ns_per_particle_step
+ FROM jobs j LEFT JOIN prefixes p ON p.id = j.prefix_id";
+
+/// Inside a transaction: a finished job's summary, from all its samples
+/// ([`SUMMARY_SELECT`]).
 fn write_summary(tx: &rusqlite::Transaction, job_id: &str) -> rusqlite::Result<()> {
     tx.execute(
+        &format!(
             "INSERT OR REPLACE INTO job_summaries (job_id, pressure_end_compression_mpa, pressure_end_relaxation_mpa,
                 peak_pressure_mpa, final_density, final_coordination, final_bonds, wall_seconds, ns_per_particle_step,
                 cpu_seconds, cpu_ns_per_particle_step)
-             SELECT j.id,
-                (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'compression' ORDER BY step DESC LIMIT 1),
-                (SELECT pressure_mpa FROM samples WHERE job_id = j.id AND phase = 'post_relax' ORDER BY step DESC LIMIT 1),
-                (SELECT MAX(pressure_mpa) FROM samples WHERE job_id = j.id),
-                (SELECT density FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
-                (SELECT coordination FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
-                (SELECT bonds FROM samples WHERE job_id = j.id ORDER BY step DESC LIMIT 1),
-                j.wall_seconds + COALESCE(p.wall_seconds, 0),
-                (j.wall_seconds + COALESCE(p.wall_seconds, 0)) * 1e9 / MAX(j.steps * j.particles, 1),
-                j.cpu_seconds + COALESCE(p.cpu_seconds, 0),
-                (j.cpu_seconds + COALESCE(p.cpu_seconds, 0)) * 1e9 / MAX(j.steps * j.particles, 1)
-             FROM jobs j LEFT JOIN prefixes p ON p.id = j.prefix_id WHERE j.id = ?1",
-            [job_id],
-        )?;
+             SELECT * FROM ({SUMMARY_SELECT}) WHERE job_id = ?1"
+        ),
+        [job_id],
+    )?;
     Ok(())
 }
 
@@ -843,7 +873,7 @@ pub(crate) const SAMPLE_COLUMNS: [&str; 29] = [
     "imbalance_zj",
 ];
 
-fn insert_samples(
+pub(super) fn insert_samples(
     tx: &rusqlite::Transaction,
     job_id: &str,
     samples: &[Sample],

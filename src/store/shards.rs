@@ -345,6 +345,11 @@ impl Store {
         )
         .map_err(|e| sides.main(e))?;
         for j in &shard_jobs {
+            if let Some(why) = damage_refusal(&tx, j).map_err(|e| sides.shard(e))? {
+                return Ok(MergeOutcome::Refused(why));
+            }
+        }
+        for j in &shard_jobs {
             merge_job(&tx, submission, task, j, live, &mut counts).map_err(|e| sides.main(e))?;
         }
         tx.commit().map_err(|e| sides.main(e))?;
@@ -474,6 +479,41 @@ fn read_shard_jobs(tx: &rusqlite::Transaction) -> rusqlite::Result<Vec<ShardJob>
         })
     })?;
     rows.collect()
+}
+
+/// Why a job's rows in the shard cannot be trusted, if they cannot: its
+/// checkpoint does not match its checksum, or it is done and its samples do
+/// not match the hash it recorded when it finished.
+fn damage_refusal(tx: &rusqlite::Transaction, j: &ShardJob) -> rusqlite::Result<Option<String>> {
+    let checkpoint: Option<(Vec<u8>, Option<String>)> = tx
+        .query_row(
+            "SELECT bytes, checksum FROM shard.checkpoints WHERE job_id = ?1",
+            [&j.id],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )
+        .optional()?;
+    if let Some((bytes, sum)) = checkpoint {
+        if super::Verdict::of(&bytes, sum.as_deref()) == super::Verdict::Damaged {
+            return Ok(Some(format!(
+                "job {}: its checkpoint does not match its checksum (the shard is damaged)",
+                j.id
+            )));
+        }
+    }
+    let recorded: Option<String> = tx.query_row(
+        "SELECT samples_hash FROM shard.jobs WHERE id = ?1",
+        [&j.id],
+        |r| r.get(0),
+    )?;
+    if let (JobStatus::Done, Some(h)) = (j.status, recorded) {
+        if super::verify::samples_hash_in(tx, "shard", &j.id)? != h {
+            return Ok(Some(format!(
+                "job {}: its samples do not match the hash it recorded when it finished (the shard is damaged)",
+                j.id
+            )));
+        }
+    }
+    Ok(None)
 }
 
 /// Why the shard's jobs are not this task's (a job the manifest gives to no
@@ -630,6 +670,10 @@ fn merge_job_row(
     let changed = main_status != JobStatus::Done || samples_added > 0 || wall > 0.0 || cpu > 0.0;
     if status == JobStatus::Done && changed {
         write_summary(tx, &j.id)?;
+        tx.execute(
+            "UPDATE main.jobs SET samples_hash = ?2 WHERE id = ?1",
+            params![j.id, super::verify::samples_hash(tx, &j.id)?],
+        )?;
     }
     tx.execute(
         &format!(

@@ -9,3 +9,4 @@ mod prefix;
 mod slurm;
 mod trail;
 mod variants;
+mod verify;

@@ -1,0 +1,213 @@
+//! `sweep verify`: is what the database holds what was computed? SQLite's own
+//! checks, every stored state's checksum, every finished job's samples
+//! against the hash it recorded, the summaries against their samples, and,
+//! with `--replay`, finished jobs run again and compared bit for bit.
+
+use std::path::PathBuf;
+
+use anyhow::bail;
+use clap::Args;
+
+use crate::runner::report::human_duration;
+use crate::runner::verify::{choose, replay};
+use crate::store::{Store, Verdict};
+
+#[derive(Debug, Args)]
+pub struct VerifyArgs {
+    /// Database (default: the most recently written results/*.sqlite).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Check only this campaign's jobs (default: every job of the database).
+    #[arg(long)]
+    pub campaign: Option<String>,
+    /// Run N randomly chosen finished jobs again from scratch and compare
+    /// them with what is stored, bit for bit (the choice is seeded by --seed).
+    #[arg(long, conflicts_with_all = ["replay_all", "job"], value_parser = super::whole_number)]
+    pub replay: Option<usize>,
+    /// Run every finished job again (of --campaign, else of the database).
+    #[arg(long, conflicts_with = "job")]
+    pub replay_all: bool,
+    /// Run this finished job again (its id or an unambiguous prefix of it).
+    #[arg(long)]
+    pub job: Option<String>,
+    /// Seed of --replay's choice.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Worker threads for the replay (default: available cores).
+    #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
+    pub jobs: Option<usize>,
+}
+
+pub fn run(args: &VerifyArgs) -> anyhow::Result<std::process::ExitCode> {
+    let db = super::resolve_db(&args.db)?;
+    // Read-only (a running campaign goes on); an older schema is migrated
+    // first, and its states, without checksums, are reported unverified.
+    let store = Store::open_read_only(&db)?;
+    let mut failures: Vec<String> = Vec::new();
+    outln!("verify {}", db.display());
+    check_sqlite(&store, &mut failures)?;
+    check_states(&store, &mut failures)?;
+    let scope: Option<Vec<String>> = match &args.campaign {
+        Some(name) => {
+            let Some((id, _)) = store.find_campaign(Some(name))? else {
+                bail!("{}", super::campaign_not_found(&store, name)?);
+            };
+            Some(store.jobs(id)?.into_iter().map(|j| j.id).collect())
+        }
+        None => None,
+    };
+    check_jobs(&store, scope.as_deref(), &mut failures)?;
+    let to_replay = jobs_to_replay(&store, args, scope.as_deref())?;
+    if !to_replay.is_empty() {
+        check_replays(&store, &to_replay, args.jobs, &mut failures)?;
+    }
+    if failures.is_empty() {
+        outln!("\nverify: everything holds");
+        Ok(std::process::ExitCode::SUCCESS)
+    } else {
+        outln!("\nverify: FAILED, {} problem(s):", failures.len());
+        for f in &failures {
+            outln!("  {f}");
+        }
+        Ok(std::process::ExitCode::from(1))
+    }
+}
+
+/// SQLite's integrity_check and foreign_key_check.
+fn check_sqlite(store: &Store, failures: &mut Vec<String>) -> anyhow::Result<()> {
+    let sqlite = store.sqlite_checks()?;
+    outln!(
+        "\nSQLite: integrity_check and foreign_key_check: {}",
+        if sqlite.is_empty() { "ok" } else { "FAILED" }
+    );
+    for p in &sqlite {
+        outln!("  {p}");
+        failures.push(format!("SQLite: {p}"));
+    }
+    Ok(())
+}
+
+/// Every stored state's checksum, a table of them, and each damaged one.
+fn check_states(store: &Store, failures: &mut Vec<String>) -> anyhow::Result<()> {
+    let states = store.state_checks()?;
+    outln!("\nstored states       checked  verified  unverified  damaged");
+    for (table, n, ok) in &states.tables {
+        let of = |v: Verdict| {
+            states
+                .findings
+                .iter()
+                .filter(|f| f.table == *table && f.verdict == v)
+                .count()
+        };
+        outln!(
+            "  {table:<17} {n:>7}  {ok:>8}  {:>10}  {:>7}",
+            of(Verdict::Unverified),
+            of(Verdict::Damaged)
+        );
+    }
+    for f in states
+        .findings
+        .iter()
+        .filter(|f| f.verdict == Verdict::Damaged)
+    {
+        let what = format!(
+            "{} of {} at step {}: does not match its checksum",
+            f.table.trim_end_matches('s'),
+            f.id,
+            f.step
+        );
+        outln!("  {what}");
+        failures.push(what);
+    }
+    Ok(())
+}
+
+/// Every finished job (of `scope`) against its samples hash and summary.
+fn check_jobs(
+    store: &Store,
+    scope: Option<&[String]>,
+    failures: &mut Vec<String>,
+) -> anyhow::Result<()> {
+    let (checked, findings) = store.job_checks(scope)?;
+    outln!("\nfinished jobs: {checked} checked against their samples hash and summary");
+    for f in &findings {
+        let line = format!("job {}: {}", f.job_id, f.what);
+        outln!("  {line}");
+        if !f.what.contains("unverified") {
+            failures.push(line);
+        }
+    }
+    Ok(())
+}
+
+/// The finished jobs (of `scope`) that --job, --replay-all or --replay name.
+fn jobs_to_replay(
+    store: &Store,
+    args: &VerifyArgs,
+    scope: Option<&[String]>,
+) -> anyhow::Result<Vec<(String, String)>> {
+    let db = store.path();
+    let mut finished = store.finished_jobs(None)?;
+    if let Some(ids) = scope {
+        finished.retain(|(id, _)| ids.contains(id));
+    }
+    Ok(if let Some(prefix) = &args.job {
+        let found: Vec<_> = finished
+            .iter()
+            .filter(|(id, _)| id.starts_with(prefix.as_str()))
+            .cloned()
+            .collect();
+        match found.len() {
+            1 => found,
+            0 => bail!(
+                "{}: --job: no finished job whose id starts with {prefix:?}",
+                db.display()
+            ),
+            n => bail!(
+                "{}: --job: {prefix:?} names {n} finished jobs: give more of the id",
+                db.display()
+            ),
+        }
+    } else if args.replay_all {
+        finished
+    } else if let Some(n) = args.replay {
+        let ids: Vec<String> = finished.iter().map(|(id, _)| id.clone()).collect();
+        let chosen = choose(&ids, n, args.seed);
+        finished
+            .into_iter()
+            .filter(|(id, _)| chosen.contains(id))
+            .collect()
+    } else {
+        Vec::new()
+    })
+}
+
+/// Run `jobs` again on the pool and compare them with what is stored.
+fn check_replays(
+    store: &Store,
+    jobs: &[(String, String)],
+    pool: Option<usize>,
+    failures: &mut Vec<String>,
+) -> anyhow::Result<()> {
+    let workers = super::workers(pool)?;
+    outln!(
+        "\nreplay: {} finished job(s) from scratch on {workers} worker(s)",
+        jobs.len()
+    );
+    for r in replay(store, jobs, workers)? {
+        let verdict = match &r.identical {
+            Ok(true) => "identical, bit for bit".to_string(),
+            Ok(false) => "DIFFERS from the stored samples".to_string(),
+            Err(e) => format!("could not be replayed: {e}"),
+        };
+        outln!(
+            "  job {}: {verdict} ({})",
+            r.job_id,
+            human_duration(r.seconds)
+        );
+        if r.identical != Ok(true) {
+            failures.push(format!("job {}: replay {verdict}", r.job_id));
+        }
+    }
+    Ok(())
+}
