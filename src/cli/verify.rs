@@ -33,6 +33,10 @@ pub struct VerifyArgs {
     /// Seed of --replay's choice.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Compare the finished jobs this database shares with OTHER (e.g. a
+    /// laptop's against a cluster's) by the hashes of their samples.
+    #[arg(long, value_name = "OTHER")]
+    pub against: Option<PathBuf>,
     /// Worker threads for the replay (default: available cores).
     #[arg(long, allow_hyphen_values = true, value_parser = super::whole_number)]
     pub jobs: Option<usize>,
@@ -60,6 +64,9 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<std::process::ExitCode> {
     let to_replay = jobs_to_replay(&store, args, scope.as_deref())?;
     if !to_replay.is_empty() {
         check_replays(&store, &to_replay, args.jobs, &mut failures)?;
+    }
+    if let Some(other) = &args.against {
+        check_against(&store, other, &mut failures)?;
     }
     if failures.is_empty() {
         outln!("\nverify: everything holds");
@@ -207,6 +214,34 @@ fn check_replays(
         );
         if r.identical != Ok(true) {
             failures.push(format!("job {}: replay {verdict}", r.job_id));
+        }
+    }
+    Ok(())
+}
+
+/// The jobs both databases finished, compared by their samples' hashes.
+fn check_against(
+    store: &Store,
+    other: &std::path::Path,
+    failures: &mut Vec<String>,
+) -> anyhow::Result<()> {
+    let a = store.against(&Store::open_read_only(other)?)?;
+    outln!(
+        "\nagainst {}: {} job(s) finished in both: {} agree bit for bit, {} disagree; {} only here, {} only there",
+        other.display(),
+        a.agree.len() + a.disagree.len(),
+        a.agree.len(),
+        a.disagree.len(),
+        a.only_here.len(),
+        a.only_there.len()
+    );
+    for id in &a.disagree {
+        outln!("  job {id}: its samples differ from {}'s", other.display());
+        failures.push(format!("job {id}: differs from {}", other.display()));
+    }
+    for (side, ids) in [("only here", &a.only_here), ("only there", &a.only_there)] {
+        for id in ids {
+            outln!("  job {id}: {side}");
         }
     }
     Ok(())

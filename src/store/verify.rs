@@ -324,3 +324,46 @@ impl Store {
         samples_hash(&self.conn, job_id).map_err(|e| self.sql(e))
     }
 }
+
+/// Two databases' finished jobs, compared by the hashes of their samples as
+/// stored now (see [`Store::against`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Against {
+    /// Jobs finished in both with the same samples, bit for bit.
+    pub agree: Vec<String>,
+    /// Jobs finished in both whose samples differ.
+    pub disagree: Vec<String>,
+    /// Jobs finished only here, and only in the other database.
+    pub only_here: Vec<String>,
+    pub only_there: Vec<String>,
+}
+
+impl Store {
+    /// This database's finished jobs against `other`'s, by job id (the id is
+    /// the parameters' hash, so the same id is the same job anywhere).
+    pub fn against(&self, other: &Store) -> Result<Against> {
+        let here: std::collections::BTreeSet<String> = self
+            .finished_jobs(None)?
+            .into_iter()
+            .map(|(id, _)| id)
+            .collect();
+        let there: std::collections::BTreeSet<String> = other
+            .finished_jobs(None)?
+            .into_iter()
+            .map(|(id, _)| id)
+            .collect();
+        let mut out = Against {
+            only_here: here.difference(&there).cloned().collect(),
+            only_there: there.difference(&here).cloned().collect(),
+            ..Against::default()
+        };
+        for id in here.intersection(&there) {
+            if self.stored_samples_hash(id)? == other.stored_samples_hash(id)? {
+                out.agree.push(id.clone());
+            } else {
+                out.disagree.push(id.clone());
+            }
+        }
+        Ok(out)
+    }
+}

@@ -88,3 +88,57 @@ fn verify_replays_the_smoke_campaign_and_names_the_job_whose_sample_was_edited()
         "{out}{err}"
     );
 }
+
+/// Two databases of the same campaign agree job by job; an edited sample is
+/// a disagreement naming its job; jobs only one side has are listed.
+#[test]
+fn verify_against_another_database_lists_agreements_disagreements_and_the_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.sqlite"), dir.path().join("b.sqlite"));
+    crate::common::cli::succeeds(&["run", "sweeps/smoke.json", "--db", a.to_str().unwrap()]);
+    // The other side: half the campaign (two rates), on one worker.
+    let mut spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string("sweeps/smoke.json").unwrap()).unwrap();
+    spec["rates"] = serde_json::Value::Array(spec["rates"].as_array().unwrap()[..2].to_vec());
+    spec["analysis"]["reference_rate"] = "s2".into();
+    let half = dir.path().join("half.json");
+    std::fs::write(&half, spec.to_string()).unwrap();
+    crate::common::cli::succeeds(&[
+        "run",
+        half.to_str().unwrap(),
+        "--db",
+        b.to_str().unwrap(),
+        "--jobs",
+        "1",
+    ]);
+    let (a_s, b_s) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let (code, out, err) = verify(&["--db", a_s, "--against", b_s]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(
+        out.contains(
+            "4 job(s) finished in both: 4 agree bit for bit, 0 disagree; 4 only here, 0 only there"
+        ),
+        "{out}"
+    );
+    let conn = Connection::open(&b).unwrap();
+    let job: String = conn
+        .query_row(
+            "SELECT job_id FROM samples ORDER BY job_id LIMIT 1",
+            [],
+            |r| r.get(0),
+        )
+        .unwrap();
+    conn.execute(
+        "UPDATE samples SET density = density * (1 + 1e-15) WHERE job_id = ?1 AND step = (SELECT MAX(step) FROM samples WHERE job_id = ?1)",
+        [&job],
+    )
+    .unwrap();
+    drop(conn);
+    let (code, out, _) = verify(&["--db", a_s, "--against", b_s]);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(out.contains("3 agree bit for bit, 1 disagree"), "{out}");
+    assert!(
+        out.contains(&format!("job {job}: its samples differ")),
+        "{out}"
+    );
+}
