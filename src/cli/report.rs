@@ -83,6 +83,7 @@ fn build(store: &Store, db: &Path, campaign_id: i64) -> anyhow::Result<String> {
     let stored = store.stored_campaign(campaign_id)?;
     let record = store.campaign_record(campaign_id)?;
     let invocations = store.invocations_of(&record.name)?;
+    let verifications = store.verifications_of(campaign_id)?;
     let jobs = store.jobs(campaign_id)?;
     let mut variants: Vec<(String, Option<CampaignData>, VariantAnalysis)> = Vec::new();
     for v in &stored.variants {
@@ -106,6 +107,7 @@ fn build(store: &Store, db: &Path, campaign_id: i64) -> anyhow::Result<String> {
         },
         campaign: &record,
         invocations: &invocations,
+        verifications: &verifications,
         variant_labels: stored.variants.iter().map(|v| v.label.clone()).collect(),
         rate_names: stored.spec.rates.iter().map(|r| r.name.clone()).collect(),
         adaptive_rates: stored

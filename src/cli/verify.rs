@@ -10,6 +10,7 @@ use clap::Args;
 
 use crate::runner::report::human_duration;
 use crate::runner::verify::{choose, replay};
+use crate::store::verify::Verification;
 use crate::store::{Store, Verdict};
 
 #[derive(Debug, Args)]
@@ -51,13 +52,15 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<std::process::ExitCode> {
     outln!("verify {}", db.display());
     check_sqlite(&store, &mut failures)?;
     check_states(&store, &mut failures)?;
-    let scope: Option<Vec<String>> = match &args.campaign {
-        Some(name) => {
-            let Some((id, _)) = store.find_campaign(Some(name))? else {
-                bail!("{}", super::campaign_not_found(&store, name)?);
-            };
-            Some(store.jobs(id)?.into_iter().map(|j| j.id).collect())
-        }
+    let campaign_id = match &args.campaign {
+        Some(name) => match store.find_campaign(Some(name))? {
+            Some((id, _)) => Some(id),
+            None => bail!("{}", super::campaign_not_found(&store, name)?),
+        },
+        None => None,
+    };
+    let scope: Option<Vec<String>> = match campaign_id {
+        Some(id) => Some(store.jobs(id)?.into_iter().map(|j| j.id).collect()),
         None => None,
     };
     check_jobs(&store, scope.as_deref(), &mut failures)?;
@@ -68,16 +71,64 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<std::process::ExitCode> {
     if let Some(other) = &args.against {
         check_against(&store, other, &mut failures)?;
     }
+    let verdict = if failures.is_empty() {
+        "everything holds".to_string()
+    } else {
+        format!("FAILED, {} problem(s)", failures.len())
+    };
+    record(&db, args, campaign_id, &to_replay, &failures, &verdict)?;
+    outln!("\nverify: {verdict}");
     if failures.is_empty() {
-        outln!("\nverify: everything holds");
         Ok(std::process::ExitCode::SUCCESS)
     } else {
-        outln!("\nverify: FAILED, {} problem(s):", failures.len());
         for f in &failures {
             outln!("  {f}");
         }
         Ok(std::process::ExitCode::from(1))
     }
+}
+
+/// Store what was checked and found (shown by `sweep report`), unless a
+/// running campaign holds the database: then say it was not stored.
+fn record(
+    db: &std::path::Path,
+    args: &VerifyArgs,
+    campaign_id: Option<i64>,
+    replayed: &[(String, String)],
+    failures: &[String],
+    verdict: &str,
+) -> anyhow::Result<()> {
+    let mut checked = vec!["sqlite", "states", "samples", "summaries"]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>();
+    if !replayed.is_empty() {
+        checked.push(format!("replay {}", replayed.len()));
+    }
+    if let Some(other) = &args.against {
+        checked.push(format!("against {}", other.display()));
+    }
+    let inv = crate::provenance::Invocation::current(0);
+    let v = Verification {
+        at: String::new(),
+        campaign_id,
+        checked: checked.join(", "),
+        problems: failures.len(),
+        verdict: verdict.to_string(),
+        program_version: inv.program_version,
+        build_id: inv.build_id,
+        host: inv.host,
+    };
+    match super::ResultsStore::open(db)? {
+        super::ResultsStore::Write(store) => store.record_verification(&v)?,
+        super::ResultsStore::ReadOnly(_, pid) => {
+            errln!(
+                "note: `sweep run` (pid {pid}) holds {}: this verification is not stored",
+                db.display()
+            )
+        }
+    }
+    Ok(())
 }
 
 /// SQLite's integrity_check and foreign_key_check.

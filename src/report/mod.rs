@@ -111,6 +111,8 @@ pub struct Page<'a> {
     pub generator: Generator,
     pub campaign: &'a CampaignRecord,
     pub invocations: &'a [InvocationRecord],
+    /// What `sweep verify` found for this campaign (or the whole database), newest first.
+    pub verifications: &'a [crate::store::verify::Verification],
     /// The spec's variants and rates, in order (variant '' without axes).
     pub variant_labels: Vec<String>,
     pub rate_names: Vec<String>,

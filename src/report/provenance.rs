@@ -43,6 +43,7 @@ pub fn section(h: &mut Html, page: &Page) {
             );
         }
         invocations(h, page);
+        verifications(h, page);
         h.element("h3", "", "The spec as given");
         h.element("pre", "id=\"spec-text\"", &c.spec_text);
         h.element("h3", "", "The spec as resolved (every default filled in)");
@@ -93,6 +94,46 @@ fn invocations(h: &mut Html, page: &Page) {
             "host",
             "workers",
             "pid",
+        ],
+        rows,
+    );
+}
+
+fn verifications(h: &mut Html, page: &Page) {
+    if page.verifications.is_empty() {
+        h.not_applicable(
+            "No `sweep verify` is recorded for this campaign: its stored states and samples have not been checked.",
+        );
+        return;
+    }
+    let rows = page
+        .verifications
+        .iter()
+        .map(|v| {
+            vec![
+                Cell::text(&v.at),
+                Cell::text(if v.campaign_id.is_some() {
+                    "this campaign"
+                } else {
+                    "the whole database"
+                }),
+                Cell::text(&v.checked),
+                Cell::text(&v.verdict),
+                Cell::text(format!("{} ({})", v.program_version, v.build_id)),
+                Cell::text(&v.host),
+            ]
+        })
+        .collect();
+    h.table(
+        "verifications",
+        "Verifications (sweep verify)",
+        &[
+            "UTC",
+            "scope",
+            "checked",
+            "verdict",
+            "version (build)",
+            "host",
         ],
         rows,
     );

@@ -66,7 +66,7 @@ use crate::engine::{Sample, MODEL_VERSION};
 use crate::sweep::{Campaign, Job};
 
 /// The schema's migrations, applied in order at open; append-only.
-const MIGRATION_SQL: [&str; 10] = [
+const MIGRATION_SQL: [&str; 11] = [
     include_str!("../../migrations/0001_initial.sql"),
     include_str!("../../migrations/0002_analysis.sql"),
     include_str!("../../migrations/0003_variants.sql"),
@@ -77,6 +77,7 @@ const MIGRATION_SQL: [&str; 10] = [
     include_str!("../../migrations/0008_snapshots.sql"),
     include_str!("../../migrations/0009_prefixes.sql"),
     include_str!("../../migrations/0010_checksums.sql"),
+    include_str!("../../migrations/0011_verifications.sql"),
 ];
 
 /// The schema, applied in order at open; append-only.

@@ -367,3 +367,68 @@ impl Store {
         Ok(out)
     }
 }
+
+/// A stored `sweep verify` result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Verification {
+    pub at: String,
+    /// The campaign it was limited to (None: the whole database).
+    pub campaign_id: Option<i64>,
+    pub checked: String,
+    pub problems: usize,
+    pub verdict: String,
+    pub program_version: String,
+    pub build_id: String,
+    pub host: String,
+}
+
+impl Store {
+    /// Record what `sweep verify` found (its `at` is the store's clock).
+    pub fn record_verification(&self, v: &Verification) -> Result<()> {
+        self.conn
+            .execute(
+                &format!(
+                    "INSERT INTO verifications (at, campaign_id, checked, problems, verdict, program_version, build_id, host)
+                     VALUES ({}, ?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                    super::now_sql()
+                ),
+                params![
+                    v.campaign_id,
+                    v.checked,
+                    v.problems as i64,
+                    v.verdict,
+                    v.program_version,
+                    v.build_id,
+                    v.host
+                ],
+            )
+            .map_err(|e| self.sql(e))?;
+        Ok(())
+    }
+
+    /// The verifications that covered `campaign_id` (its own and the whole
+    /// database's), newest first.
+    pub fn verifications_of(&self, campaign_id: i64) -> Result<Vec<Verification>> {
+        self.conn
+            .prepare(
+                "SELECT at, campaign_id, checked, problems, verdict, program_version, build_id, host
+                 FROM verifications WHERE campaign_id IS NULL OR campaign_id = ?1 ORDER BY id DESC",
+            )
+            .and_then(|mut st| {
+                st.query_map([campaign_id], |r| {
+                    Ok(Verification {
+                        at: r.get(0)?,
+                        campaign_id: r.get(1)?,
+                        checked: r.get(2)?,
+                        problems: r.get::<_, i64>(3)? as usize,
+                        verdict: r.get(4)?,
+                        program_version: r.get(5)?,
+                        build_id: r.get(6)?,
+                        host: r.get(7)?,
+                    })
+                })?
+                .collect()
+            })
+            .map_err(|e| self.sql(e))
+    }
+}

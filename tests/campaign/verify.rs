@@ -33,6 +33,22 @@ fn verify_replays_the_smoke_campaign_and_names_the_job_whose_sample_was_edited()
     assert_eq!(out.matches("identical, bit for bit").count(), 8, "{out}");
     assert!(out.contains("verify: everything holds"), "{out}");
     assert!(out.contains("finished jobs: 8 checked"), "{out}");
+    // Stored, and shown by sweep report.
+    assert_eq!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM verifications WHERE verdict = 'everything holds'
+             AND checked LIKE '%replay 8%' AND problems = 0"
+        ),
+        1
+    );
+    let page = dir.path().join("report.html");
+    crate::common::cli::succeeds(&["report", "--db", db_s, "--out", page.to_str().unwrap()]);
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(
+        html.contains("Verifications (sweep verify)") && html.contains("everything holds"),
+        "no verification in the report"
+    );
 
     // One pressure of one job, changed in its last bit.
     let conn = Connection::open(&db).unwrap();
@@ -53,6 +69,13 @@ fn verify_replays_the_smoke_campaign_and_names_the_job_whose_sample_was_edited()
 
     let (code, out, _) = verify(&["--db", db_s]);
     assert_eq!(code, Some(1), "{out}");
+    assert_eq!(
+        count(
+            &db,
+            "SELECT COUNT(*) FROM verifications WHERE problems = 1 AND verdict LIKE 'FAILED%'"
+        ),
+        1
+    );
     assert!(
         out.contains(&format!("job {job}: its samples do not match the hash")),
         "{out}"
