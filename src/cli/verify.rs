@@ -3,6 +3,7 @@
 //! against the hash it recorded, the summaries against their samples, and,
 //! with `--replay`, finished jobs run again and compared bit for bit.
 
+use std::collections::HashSet;
 use std::path::PathBuf;
 
 use anyhow::bail;
@@ -59,12 +60,12 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<std::process::ExitCode> {
         },
         None => None,
     };
-    let scope: Option<Vec<String>> = match campaign_id {
+    let scope: Option<HashSet<String>> = match campaign_id {
         Some(id) => Some(store.jobs(id)?.into_iter().map(|j| j.id).collect()),
         None => None,
     };
-    check_jobs(&store, scope.as_deref(), &mut failures)?;
-    let to_replay = jobs_to_replay(&store, args, scope.as_deref())?;
+    check_jobs(&store, scope.as_ref(), &mut failures)?;
+    let to_replay = jobs_to_replay(&store, args, scope.as_ref())?;
     if !to_replay.is_empty() {
         check_replays(&store, &to_replay, args.jobs, &mut failures)?;
     }
@@ -183,7 +184,7 @@ fn check_states(store: &Store, failures: &mut Vec<String>) -> anyhow::Result<()>
 /// Every finished job (of `scope`) against its samples hash and summary.
 fn check_jobs(
     store: &Store,
-    scope: Option<&[String]>,
+    scope: Option<&HashSet<String>>,
     failures: &mut Vec<String>,
 ) -> anyhow::Result<()> {
     let (checked, findings) = store.job_checks(scope)?;
@@ -202,10 +203,10 @@ fn check_jobs(
 fn jobs_to_replay(
     store: &Store,
     args: &VerifyArgs,
-    scope: Option<&[String]>,
+    scope: Option<&HashSet<String>>,
 ) -> anyhow::Result<Vec<(String, String)>> {
     let db = store.path();
-    let mut finished = store.finished_jobs(None)?;
+    let mut finished = store.finished_jobs()?;
     if let Some(ids) = scope {
         finished.retain(|(id, _)| ids.contains(id));
     }
@@ -230,7 +231,7 @@ fn jobs_to_replay(
         finished
     } else if let Some(n) = args.replay {
         let ids: Vec<String> = finished.iter().map(|(id, _)| id.clone()).collect();
-        let chosen = choose(&ids, n, args.seed);
+        let chosen: HashSet<String> = choose(&ids, n, args.seed).into_iter().collect();
         finished
             .into_iter()
             .filter(|(id, _)| chosen.contains(id))

@@ -533,24 +533,9 @@ impl Store {
             .map_err(|e| self.sql(e))
     }
 
-    /// The latest checkpoint of a job: (step, bytes).
+    /// The latest checkpoint of a job, with what its checksum says.
     pub fn checkpoint(&self, job_id: &str) -> Result<Option<StoredCheckpoint>> {
-        self.conn
-            .query_row(
-                "SELECT step, bytes, checksum FROM checkpoints WHERE job_id = ?1",
-                [job_id],
-                |r| {
-                    let bytes: Vec<u8> = r.get(1)?;
-                    let sum: Option<String> = r.get(2)?;
-                    Ok(StoredCheckpoint {
-                        step: r.get::<_, i64>(0)? as u64,
-                        verdict: Verdict::of(&bytes, sum.as_deref()),
-                        bytes,
-                    })
-                },
-            )
-            .optional()
-            .map_err(|e| self.sql(e))
+        Ok(self.checkpoint_with_phase(job_id)?.map(|(_, c)| c))
     }
 
     /// One transaction: a job whose stored state did not verify starts

@@ -177,7 +177,10 @@ impl Store {
     /// samples do not match their recorded hash (or have none recorded), and
     /// those whose stored summary is not the one their samples give.
     /// Returns the jobs checked and the findings.
-    pub fn job_checks(&self, job_ids: Option<&[String]>) -> Result<(usize, Vec<JobFinding>)> {
+    pub fn job_checks(
+        &self,
+        job_ids: Option<&std::collections::HashSet<String>>,
+    ) -> Result<(usize, Vec<JobFinding>)> {
         let done: Vec<(String, Option<String>)> = self
             .conn
             .prepare("SELECT id, samples_hash FROM jobs WHERE status = 'done' ORDER BY id")
@@ -298,24 +301,11 @@ pub fn hash_of_samples(job_id: &str, samples: &[crate::engine::Sample]) -> Resul
 }
 
 impl Store {
-    /// The finished jobs of the database (of `campaign_id` when given), by
-    /// id, with their parameters as stored.
-    pub fn finished_jobs(&self, campaign_id: Option<i64>) -> Result<Vec<(String, String)>> {
-        let sql = match campaign_id {
-            Some(_) => {
-                "SELECT j.id, j.params_json FROM jobs j JOIN campaign_jobs cj ON cj.job_id = j.id
-                        WHERE j.status = 'done' AND cj.campaign_id = ?1 ORDER BY j.id"
-            }
-            None => {
-                "SELECT id, params_json FROM jobs WHERE status = 'done' AND ?1 IS NULL ORDER BY id"
-            }
-        };
+    /// The finished jobs of the database, by id, with their parameters as stored.
+    pub fn finished_jobs(&self) -> Result<Vec<(String, String)>> {
         self.conn
-            .prepare(sql)
-            .and_then(|mut st| {
-                st.query_map([campaign_id], |r| Ok((r.get(0)?, r.get(1)?)))?
-                    .collect()
-            })
+            .prepare("SELECT id, params_json FROM jobs WHERE status = 'done' ORDER BY id")
+            .and_then(|mut st| st.query_map([], |r| Ok((r.get(0)?, r.get(1)?)))?.collect())
             .map_err(|e| self.sql(e))
     }
 
@@ -343,12 +333,12 @@ impl Store {
     /// the parameters' hash, so the same id is the same job anywhere).
     pub fn against(&self, other: &Store) -> Result<Against> {
         let here: std::collections::BTreeSet<String> = self
-            .finished_jobs(None)?
+            .finished_jobs()?
             .into_iter()
             .map(|(id, _)| id)
             .collect();
         let there: std::collections::BTreeSet<String> = other
-            .finished_jobs(None)?
+            .finished_jobs()?
             .into_iter()
             .map(|(id, _)| id)
             .collect();
