@@ -108,7 +108,7 @@ pub enum RunError {
     Store(#[from] StoreError),
     #[error(transparent)]
     Spec(#[from] SpecError),
-    #[error("writer thread: {0}")]
+    #[error("the run stopped: {0}")]
     Writer(String),
 }
 

@@ -12,7 +12,8 @@ use crate::sweep::{Campaign, Job};
 
 /// Make every task's shard of `manifest`: its share of `jobs` registered
 /// under `campaign`, each with its checkpoint in `store` if it has one, else
-/// its seed's shared prefix if `store` holds one that verifies. A checkpoint
+/// its seed's shared prefix if `store` holds one that verifies (a checkpoint
+/// older than checksums goes over unverified, as it is). A checkpoint
 /// that does not verify is never seeded: the job's progress in `store` is
 /// discarded (its row says why) and the job starts again in its task.
 pub fn seed_shards(
@@ -43,7 +44,7 @@ pub fn seed_shards(
                 c => c,
             };
             if let Some((phase, c)) = checkpoint {
-                shard.seed_checkpoint(&j.id, c.step, &phase, &c.bytes)?;
+                shard.seed_checkpoint(&j.id, &phase, &c)?;
             } else if let Some(p) = by_id[j.id.as_str()].params.prefix() {
                 // insert_prefix keeps one copy of a prefix that several of
                 // the task's jobs share.

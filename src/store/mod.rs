@@ -87,7 +87,7 @@ pub fn migrations() -> Migrations<'static> {
 
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
-    #[error("{path}: {source}")]
+    #[error("{path}: {}", sql_error_text(source))]
     Sql {
         path: PathBuf,
         source: rusqlite::Error,
@@ -105,6 +105,18 @@ pub enum StoreError {
 }
 
 pub type Result<T> = std::result::Result<T, StoreError>;
+
+/// SQLite's words for an error, and what to do where the cause is the
+/// machine's (a full disk): every write is a transaction, so what was stored
+/// before the failing one is intact and a rerun resumes from it.
+fn sql_error_text(e: &rusqlite::Error) -> String {
+    match e.sqlite_error_code() {
+        Some(rusqlite::ErrorCode::DiskFull) => format!(
+            "{e}: the file system holding it is full. What was stored before is intact; free space and run the same command again to resume"
+        ),
+        _ => e.to_string(),
+    }
+}
 
 /// Where a job stands; stored as text (`pending`, `running`, `done`, `failed`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

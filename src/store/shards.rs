@@ -258,21 +258,31 @@ impl Store {
     }
 
     /// Into a new shard: a job's checkpoint from the campaign database (the
-    /// samples before it stay there), so that its task resumes from it.
+    /// samples before it stay there), so that its task resumes from it. Its
+    /// checksum is written with it; one stored before sweep kept checksums
+    /// stays without one (unverified), never blessed by the copy.
     pub fn seed_checkpoint(
         &mut self,
         job_id: &str,
-        step: u64,
         phase: &str,
-        bytes: &[u8],
+        checkpoint: &super::StoredCheckpoint,
     ) -> Result<()> {
         let progress = super::JobProgress {
             samples: &[],
             snapshots: &[],
-            step,
-            state: bytes,
+            step: checkpoint.step,
+            state: &checkpoint.bytes,
         };
-        self.commit_checkpoint(job_id, progress, phase, super::JobTime::default())
+        self.commit_checkpoint(job_id, progress, phase, super::JobTime::default())?;
+        if checkpoint.verdict == super::Verdict::Unverified {
+            self.conn
+                .execute(
+                    "UPDATE checkpoints SET checksum = NULL WHERE job_id = ?1",
+                    [job_id],
+                )
+                .map_err(|e| self.sql(e))?;
+        }
+        Ok(())
     }
 
     /// Merge the shard of array task `task` of `submission`, whose jobs are

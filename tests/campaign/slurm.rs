@@ -314,6 +314,13 @@ fn array_of_four_tasks_merged_while_running(cluster: &Cluster, dir: &Path) {
         &db,
         &["--tasks", "4", "--checkpoint-every", "0.2"],
     );
+    // A copy of the database as submit left it, for a merge of shards of
+    // which one is damaged (below).
+    let pristine = dir.join("smoke-pristine.sqlite");
+    Connection::open(&db)
+        .unwrap()
+        .execute("VACUUM INTO ?1", [pristine.to_str().unwrap()])
+        .unwrap();
     // Submitting again while the array is queued or running: nothing.
     let again = cluster.sweep_ok(&["submit", SMOKE, "--slurm", "--db", db.to_str().unwrap()]);
     assert!(again.contains("nothing to submit"), "{again}");
@@ -443,6 +450,67 @@ fn array_of_four_tasks_merged_while_running(cluster: &Cluster, dir: &Path) {
         reference,
         "a refused merge changed the database"
     );
+    std::fs::write(&shard0, &saved).unwrap();
+    damaged_shard_refused_and_the_rest_merged(cluster, &sub, &pristine, &reference);
+}
+
+/// One byte flipped in a shard's file, inside a finished job's sample: the
+/// merge into the database as submit left it refuses that shard, naming the
+/// job, and merges the other three; with the byte restored, all of it, the
+/// samples of `sweep run`.
+fn damaged_shard_refused_and_the_rest_merged(
+    cluster: &Cluster,
+    sub: &Path,
+    pristine: &Path,
+    reference: &(String, usize),
+) {
+    let shard = sub.join("task-2.sqlite");
+    let (job, pressure): (String, f64) = Connection::open(&shard)
+        .unwrap()
+        .query_row(
+            "SELECT job_id, pressure_mpa FROM samples WHERE phase = 'compression' ORDER BY job_id, step LIMIT 1 OFFSET 7",
+            [],
+            |r| Ok((r.get(0)?, r.get(1)?)),
+        )
+        .unwrap();
+    assert!(!shard.with_extension("sqlite-wal").exists());
+    let mut bytes = std::fs::read(&shard).unwrap();
+    let saved = bytes.clone();
+    // SQLite stores a REAL as its 8 big-endian bytes: flip the last one's
+    // lowest bit, where the file holds it.
+    let needle = pressure.to_be_bytes();
+    let at: Vec<usize> = bytes
+        .windows(8)
+        .enumerate()
+        .filter(|(_, w)| *w == needle)
+        .map(|(k, _)| k)
+        .collect();
+    assert_eq!(at.len(), 1, "the pressure {pressure} once in the file");
+    bytes[at[0] + 7] ^= 1;
+    std::fs::write(&shard, &bytes).unwrap();
+    let task_jobs = count(
+        pristine,
+        "SELECT COUNT(*) FROM slurm_task_jobs WHERE task = 2",
+    );
+    let (code, _, err) = cluster.sweep(&["merge", "--db", pristine.to_str().unwrap()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("task 2: refused")
+            && err.contains(&format!("job {job}: its samples do not match the hash")),
+        "{err}"
+    );
+    assert_eq!(
+        count(pristine, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"),
+        8 - task_jobs,
+        "the other shards are merged"
+    );
+    std::fs::write(&shard, &saved).unwrap();
+    cluster.sweep_ok(&["merge", "--db", pristine.to_str().unwrap()]);
+    assert_eq!(
+        count(pristine, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"),
+        8
+    );
+    assert_eq!(&samples_hash(pristine), reference);
 }
 
 /// A task stopped by `scancel --signal=TERM` checkpoints and exits (130);
@@ -520,6 +588,14 @@ fn killed_task_resubmitted(
         Duration::from_secs(60),
         || !cluster.live(&array),
     );
+    // As a database older than checksums holds it: the checkpoint goes over
+    // to the resubmission unverified (never given a checksum by the copy),
+    // and the task that resumes from it says so.
+    let unverified = Connection::open(first.join("task-0.sqlite"))
+        .unwrap()
+        .execute("UPDATE checkpoints SET checksum = NULL", [])
+        .unwrap();
+    assert!(unverified >= 1);
     let out = cluster.sweep_ok(&[
         "submit",
         spec.to_str().unwrap(),
@@ -558,6 +634,10 @@ fn killed_task_resubmitted(
         .map(|t| std::fs::read_to_string(second.join(format!("task-{t}.out"))).unwrap())
         .collect();
     assert!(logs.contains("resume slow seed"), "{logs}");
+    assert!(
+        logs.contains("has no checksum (it was stored before sweep kept them): resumed unverified"),
+        "{logs}"
+    );
     assert_eq!(
         &samples_hash(&db),
         reference,
