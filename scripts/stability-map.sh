@@ -7,7 +7,8 @@
 # Every entry is one `sweep simulate` job (release build): by default N = 300,
 # seed 1, the study's laws, 0.2 ns of pre-relaxation, compression 0.5 -> 0.95
 # at v1 (2e-5 per step at dt = 0.04 T, i.e. the same physical rate at every dt),
-# 1 ns of post-relaxation. Each knob is moved alone. The tables are Markdown,
+# 1 ns of post-relaxation. Each knob is moved alone; the last table moves the
+# shear viscosity against the time step. The tables are Markdown,
 # printed as they are measured (measured here: under 4 minutes after the
 # build, beside another single-threaded job; --quick: fewer points). The largest stable time step is found by bisection in
 # log(dt) to 2 %.
@@ -38,7 +39,7 @@ def run(extra, n=BASE_N, eps=None, dt=DT0, pre=0.2, post=1.0):
             rss = float(open(rss_file).read().split()[-1])  # kB, GNU time's %M
         except (OSError, ValueError, IndexError):
             rss = None
-        res = {"ok": r.returncode == 0, "rss": rss}
+        res = {"ok": r.returncode == 0, "rss": rss, "err": r.stderr}
         if r.returncode != 0:
             lines = [l for l in r.stderr.strip().splitlines()
                      if l.strip() and not l.startswith("Command exited")]
@@ -49,6 +50,8 @@ def run(extra, n=BASE_N, eps=None, dt=DT0, pre=0.2, post=1.0):
         res["rel"] = float(m.group(1)) if m else None
         m = re.search(r"pressure at the end of compression: ([-0-9.]+) MPa", r.stdout)
         res["p"] = float(m.group(1)) if m else None
+        m = re.search(r"pressure at the end of relaxation: ([-0-9.]+) MPa", r.stdout)
+        res["p_end"] = float(m.group(1)) if m else None
         m = re.search(r"\(([0-9.]+) ns per particle-step\)", r.stdout)
         res["ns"] = float(m.group(1)) if m else None
         m = re.search(r"neighbour list: (\d+) rebuilds", r.stdout)
@@ -189,4 +192,40 @@ if QUICK:
     MATERIALS = MATERIALS[::3]
 rows = [[name, cell(run(extra))] for name, extra in MATERIALS]
 table("Materials (v1, the study's laws)", ["material", "outcome"], rows)
+
+# 6. The shear viscosity: its dashpots against the step (issue 32). At the
+# default dt each viscosity is refused (γ dt > 1 for the stiffest dashpot at
+# the overlap limit), warned (γ dt > 0.85) or run as it is; a refused or warned
+# one is run again at the step where γ dt = 0.85, which validation proposes.
+def drop(r):
+    m_c = r.get("p")
+    return None if not m_c or r.get("p_end") is None else 100 * (m_c - r["p_end"]) / m_c
+
+def run_eta(eta, dt):
+    res = run(["--set", "model.material.shear_viscosity_pa_s=%r" % eta], dt=dt)
+    m = re.search(r"γ dt = ([0-9.]+) at dt", res["err"])
+    res["number"] = float(m.group(1)) if m else None
+    res["refused"] = "must be a viscosity the time step resolves" in res["err"]
+    res["warned"] = "warning: the " in res["err"] and "dashpot" in res["err"]
+    return res
+
+def eta_cell(r):
+    if r["refused"]:
+        return "refused (γ dt = %.3g)" % r["number"]
+    if not r["ok"]:
+        return "fails: " + r["reason"].replace("|", "/")[:160]
+    d = drop(r)
+    return "%sdrop %.2f %%, ledger %.2f %%" % ("warned, " if r["warned"] else "",
+                                           d if d is not None else float("nan"), 100 * r["rel"])
+
+rows = []
+for eta in ([0.001, 0.01, 0.1, 0.3, 1.0, 3.0, 10.0] if not QUICK else [0.001, 1.0]):
+    r = run_eta(eta, DT0)
+    fine = ""
+    if r["number"] is not None:
+        dt_ok = DT0 * 0.85 / r["number"]
+        fine = "dt = %.2e T: %s" % (dt_ok, eta_cell(run_eta(eta, dt_ok * 0.999)))
+    rows.append(["%g" % eta, eta_cell(r), fine or "(no warning)"])
+table("Shear viscosity against the step (v1, N = 300; γ dt of the stiffest dashpot at h = 0.25 d)",
+      ["η (Pa s)", "at dt = 0.04 T", "at the step validation proposes (γ dt = 0.85)"], rows)
 PY

@@ -567,6 +567,7 @@ pub fn compare(
     let mut comparisons = comparisons(variants, reference, observables, tolerance);
     let tests = decide(&mut comparisons);
     let mut notes: Vec<String> = few_seeds_note(&comparisons).into_iter().collect();
+    notes.extend(failed_jobs_rule(variants, reference, &mut comparisons));
     let costs = costs(variants, reference, &mut notes);
     CompareReport {
         campaign: campaign.to_string(),
@@ -577,6 +578,50 @@ pub fn compare(
         tests,
         notes,
     }
+}
+
+/// A variant (or the reference) with failed jobs at a rate is compared on
+/// its finished jobs only, and never called equivalent there: a job whose
+/// books did not close, or that blew up, says the setting does not hold for
+/// that scene, whatever its other seeds show. The notes name them.
+fn failed_jobs_rule(
+    variants: &[VariantData],
+    reference: usize,
+    comparisons: &mut [Comparison],
+) -> Vec<String> {
+    let failed_at = |label: &str, rate: &str| -> Option<(usize, usize, usize)> {
+        let v = variants.iter().find(|v| v.label == label)?;
+        let r = v.data.rates.iter().find(|r| r.name == rate)?;
+        let books = r
+            .failed
+            .iter()
+            .filter(|(_, why)| why.contains(super::LEDGER_FAILURE))
+            .count();
+        (!r.failed.is_empty()).then_some((r.failed.len(), r.jobs_expected, books))
+    };
+    let mut notes = std::collections::BTreeSet::new();
+    let reference_label = variants[reference].label.clone();
+    for c in comparisons.iter_mut() {
+        for label in [&c.variant, &reference_label] {
+            let Some((failed, of, books)) = failed_at(label, &c.rate) else {
+                continue;
+            };
+            if c.verdict == Verdict::Equivalent {
+                c.verdict = Verdict::Undecided;
+            }
+            let books = if books > 0 {
+                format!(", {books} because its energy books did not close")
+            } else {
+                String::new()
+            };
+            notes.insert(format!(
+                "{} {}: {failed} of {of} job(s) failed{books}: compared on its finished jobs only, and never called equivalent",
+                if label.is_empty() { "(no axes)" } else { label.as_str() },
+                c.rate
+            ));
+        }
+    }
+    notes.into_iter().collect()
 }
 
 fn costs(variants: &[VariantData], reference: usize, notes: &mut Vec<String>) -> Vec<VariantCost> {

@@ -43,6 +43,10 @@ pub struct RateData {
     pub strain_rate_per_s: f64,
     /// Jobs of this rate in the campaign (finished or not).
     pub jobs_expected: usize,
+    /// Of those, the failed ones (left out of everything), with the seed
+    /// and the message of each: an instability, or books that did not close.
+    #[serde(default)]
+    pub failed: Vec<(u64, String)>,
     pub jobs: Vec<JobCurves>,
 }
 

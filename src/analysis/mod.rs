@@ -322,6 +322,10 @@ struct Setup<'a> {
 }
 
 /// Per-rate job counts, and notes on partial or single-seed ensembles.
+/// The words of the engine's message for a job stopped by its energy
+/// ledger (sim::check_ledger), by which analyses tell it from instabilities.
+pub const LEDGER_FAILURE: &str = "energy ledger imbalance";
+
 fn rate_summaries(data: &CampaignData, notes: &mut Vec<String>) -> Vec<RateSummary> {
     let rates: Vec<RateSummary> = data
         .rates
@@ -334,6 +338,28 @@ fn rate_summaries(data: &CampaignData, notes: &mut Vec<String>) -> Vec<RateSumma
             jobs_expected: r.jobs_expected,
         })
         .collect();
+    for r in &data.rates {
+        if r.failed.is_empty() {
+            continue;
+        }
+        let books = r
+            .failed
+            .iter()
+            .filter(|(_, why)| why.contains(LEDGER_FAILURE))
+            .count();
+        let books = if books > 0 {
+            format!(", {books} of them because their energy books did not close")
+        } else {
+            String::new()
+        };
+        let seeds: Vec<String> = r.failed.iter().map(|(s, _)| s.to_string()).collect();
+        notes.push(format!(
+            "{}: {} job(s) failed (seed(s) {}){books}: left out of every average and fit (`sweep status` lists why)",
+            r.name,
+            r.failed.len(),
+            seeds.join(", ")
+        ));
+    }
     for r in &rates {
         if r.jobs_done == 0 {
             notes.push(format!(

@@ -153,10 +153,17 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         args.plot_format.into(),
     )?;
     match args.format {
-        Format::Json => outln!("{}", serde_json::to_string_pretty(&report)?),
-        Format::Table => out!("{}", render(&report)),
+        // Standard output is the JSON alone (for jq and friends); the
+        // figure's path goes to standard error.
+        Format::Json => {
+            outln!("{}", serde_json::to_string_pretty(&report)?);
+            errln!("figure: {}", figure.display());
+        }
+        Format::Table => {
+            out!("{}", render(&report));
+            outln!("figure: {}", figure.display());
+        }
     }
-    outln!("figure: {}", figure.display());
     Ok(())
 }
 

@@ -210,7 +210,11 @@ impl SimulateArgs {
             }
             crate::structure_io::attach(&mut job, path.display().to_string(), &loaded);
         }
-        ValidParams::new(job).map_err(|e| anyhow::anyhow!("{e}"))
+        let valid = ValidParams::new(job).map_err(|e| anyhow::anyhow!("{e}"))?;
+        if let Some(why) = crate::engine::dashpots::warning(&valid.model, &valid.protocol) {
+            errln!("warning: {why}");
+        }
+        Ok(valid)
     }
 }
 

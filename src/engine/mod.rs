@@ -6,6 +6,7 @@
 //! ([`units::Units`], [`observe::Sample`]).
 
 pub mod contact;
+pub mod dashpots;
 pub mod forces;
 pub mod init;
 mod integrate;
@@ -47,7 +48,26 @@ pub use valid::{IntoValid, Prefix, ValidParams};
 ///   every sample of a job is bit-identical but the last block of the
 ///   compression, which is split in two (measured on `sweep simulate
 ///   --strain-per-step 1e-4 --particles 100`, 350 samples).
-pub const MODEL_VERSION: u32 = 4;
+/// - 5: the compression runs in uniform steps (`protocol.compression_steps`,
+///   default `uniform`): the whole number of steps nearest to the exact
+///   count, each of the same strain, so the last step runs at the full rate
+///   instead of a fraction of it. The shortened last step of version 4
+///   (`"shortened"`, still reachable from a spec) held only that fraction
+///   of the compression's viscous stress in the pressure at the target
+///   density, so the relaxation drop of viscous scenes followed the
+///   fraction, not the physics (issue 32: 0.24 % instead of 3.4 % at 1 Pa s
+///   and dt = 0.01 T). Every trajectory changes from the first compression
+///   step (ε' within 1/(2n) of ε).
+pub const MODEL_VERSION: u32 = 5;
+
+/// ", particle(s) [..]" naming the particles of an instability, or nothing.
+fn particles_text(particles: &[usize]) -> String {
+    if particles.is_empty() {
+        String::new()
+    } else {
+        format!(", particle(s) {particles:?}")
+    }
+}
 
 /// Why a job stopped.
 #[derive(Debug, thiserror::Error)]
@@ -60,8 +80,12 @@ pub enum EngineError {
     Structure(String),
     #[error("checkpoint: {0}")]
     Checkpoint(String),
-    /// A non-finite value, an overlap beyond the limit or a runaway kinetic energy.
-    #[error("instability at step {step} ({phase}): {quantity} = {value:e} (limit {limit:e}), particle(s) {particles:?}")]
+    /// A non-finite value, an overlap beyond the limit, a runaway kinetic
+    /// energy or energy books that do not close.
+    #[error(
+        "instability at step {step} ({phase}): {quantity} = {value:e} (limit {limit:e}){}",
+        particles_text(particles)
+    )]
     Instability {
         step: u64,
         phase: Phase,

@@ -360,13 +360,25 @@ pub struct Limits {
     /// rotation), in units of E d³. Default 1e−3 (an r.m.s. speed near 600 m/s
     /// for alumina at d = 10 nm, far beyond anything the protocol produces).
     pub max_kinetic_energy: f64,
+    /// Largest admissible relative imbalance of the energy ledger,
+    /// |W − ΔE − D| over the largest of |W|, D and |E| (docs/MODEL.md §7),
+    /// checked at every sample. Default 0.2: a dashpot the explicit step
+    /// does not resolve books 100 % (issue 32), while the model's own
+    /// unbooked term, incremental Mindlin's stiffening, reaches 5–7 % in
+    /// sticky or soft scenes (μ = 2 and 1e6, E = 10 GPa) and 0.4 % in the
+    /// study's v1 job.
+    pub max_ledger_imbalance: f64,
 }
+
+/// The default of [`Limits::max_ledger_imbalance`].
+pub const DEFAULT_MAX_LEDGER_IMBALANCE: f64 = 0.2;
 
 impl Default for Limits {
     fn default() -> Self {
         Limits {
             max_overlap_d: 0.25,
             max_kinetic_energy: 1e-3,
+            max_ledger_imbalance: DEFAULT_MAX_LEDGER_IMBALANCE,
         }
     }
 }
@@ -382,6 +394,11 @@ pub struct Protocol {
     pub initial_density: f64,
     /// Density at which compression stops, exactly.
     pub target_density: f64,
+    /// How the compression's steps meet the target density: "uniform" (the
+    /// default: every step of the same strain, within 1/(2n) of ε) or
+    /// "shortened" (steps of ε, the last one shortened: model versions up
+    /// to 4).
+    pub compression_steps: super::schedule::CompressionSteps,
     /// Duration of the preliminary relaxation at fixed cell, ns.
     pub pre_relax_ns: f64,
     /// Duration of the post-compression relaxation at fixed cell, ns.
@@ -407,6 +424,7 @@ impl Default for Protocol {
             initial_structure: InitialStructure::Tree,
             initial_density: 0.5,
             target_density: 0.95,
+            compression_steps: super::schedule::CompressionSteps::Uniform,
             pre_relax_ns: 10.0,
             post_relax_ns: 30.0,
             dt_factor: 0.04,
@@ -629,6 +647,12 @@ impl Protocol {
             self.limits.max_kinetic_energy > 0.0 && self.limits.max_kinetic_energy <= 1.0,
             "in (0, 1] (units of E d^3 per particle: 1 is the elastic energy of a particle squeezed by half)",
             self.limits.max_kinetic_energy,
+        )?;
+        check(
+            &p("limits.max_ledger_imbalance"),
+            self.limits.max_ledger_imbalance > 0.0 && self.limits.max_ledger_imbalance <= 10.0,
+            "in (0, 10] (a fraction of the energy that flowed: 0.2 is 20 %; 10 turns the check off in practice)",
+            self.limits.max_ledger_imbalance,
         )
     }
 }
@@ -787,6 +811,14 @@ impl JobParams {
             self.particles as f64,
         )?;
         check_strain_per_step(self.strain_per_step)?;
-        self.validate_cost()
+        self.validate_cost()?;
+        if let Some(why) = super::dashpots::refusal(&self.model, &self.protocol) {
+            return Err(ParamError {
+                path: "model.material.shear_viscosity_pa_s".into(),
+                expected: format!("a viscosity the time step resolves: {why}"),
+                found: format!("{}", self.model.material.shear_viscosity_pa_s),
+            });
+        }
+        Ok(())
     }
 }

@@ -46,21 +46,58 @@ impl std::fmt::Display for Phase {
     }
 }
 
+/// How the compression's steps meet the target density.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CompressionSteps {
+    /// The whole number of steps n nearest to ln(L/L₀)/ln(1 − ε), every one
+    /// of the same strain ε' (|ε'/ε − 1| < 1/(2n): 1.6e-5 at v1), so the last
+    /// step runs at the full rate like the others (model version 5 on).
+    #[default]
+    Uniform,
+    /// Steps of ε, the last one shortened to land on the target density
+    /// (model versions up to 4). Its strain rate is a fraction of the
+    /// others', and the viscous stress of that step with it: the pressure
+    /// at the target density then holds only that fraction of the
+    /// compression's viscous overstress (issue 32: at 1 Pa s the
+    /// relaxation drop read 0.24 % at dt = 0.01 T, where the fraction is
+    /// 0.09, against 3.4 % in the dt → 0 limit).
+    Shortened,
+}
+
 /// The cell side during the affine isotropic compression (reduced units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CompressionSchedule {
     pub initial_side: f64,
     pub final_side: f64,
-    /// ln(1 − ε), computed as ln_1p(−ε) to full precision.
+    /// ln(1 − ε') of every step, ε' the applied strain per step.
     log_factor: f64,
-    /// Number of compression steps, the last one shortened.
+    /// Number of compression steps.
     pub steps: u64,
 }
 
 impl CompressionSchedule {
-    /// Side L₀ shrinking by ε per step until it reaches `final_side`.
-    pub fn new(initial_side: f64, final_side: f64, strain_per_step: f64) -> Self {
+    /// Side L₀ shrinking at the strain per step ε until it reaches
+    /// `final_side`, in steps of the kind `kind` (see [`CompressionSteps`]).
+    pub fn new(
+        initial_side: f64,
+        final_side: f64,
+        strain_per_step: f64,
+        kind: CompressionSteps,
+    ) -> Self {
         assert!(final_side < initial_side && strain_per_step > 0.0);
+        let total = (final_side / initial_side).ln();
+        if kind == CompressionSteps::Uniform {
+            // The whole number of steps nearest to ln(L/L₀)/ln(1 − ε), each
+            // of the same strain: the last step at the full rate.
+            let steps = (total / (-strain_per_step).ln_1p()).round().max(1.0) as u64;
+            return CompressionSchedule {
+                initial_side,
+                final_side,
+                log_factor: total / steps as f64,
+                steps,
+            };
+        }
         let log_factor = (-strain_per_step).ln_1p();
         let mut s = CompressionSchedule {
             initial_side,
@@ -83,12 +120,25 @@ impl CompressionSchedule {
     }
 
     /// Schedule between two densities of `particles` unit disks.
-    pub fn between_densities(particles: usize, from: f64, to: f64, strain_per_step: f64) -> Self {
+    pub fn between_densities(
+        particles: usize,
+        from: f64,
+        to: f64,
+        strain_per_step: f64,
+        kind: CompressionSteps,
+    ) -> Self {
         Self::new(
             side_for_density(particles, from),
             side_for_density(particles, to),
             strain_per_step,
+            kind,
         )
+    }
+
+    /// The strain ε' = 1 − L_{n+1}/L_n of every full step: ε itself for
+    /// shortened steps, within 1/(2n) of it relative for uniform ones.
+    pub fn applied_strain_per_step(&self) -> f64 {
+        -self.log_factor.exp_m1()
     }
 
     fn unclamped_side(&self, n: u64) -> f64 {

@@ -91,13 +91,14 @@ impl Store {
                 // A job started from a shared prefix is charged what the
                 // prefix cost its source job: the cost of the job computed whole.
                 "SELECT j.id, j.seed, j.status, j.wall_seconds + COALESCE(p.wall_seconds, 0),
-                    j.cpu_seconds + COALESCE(p.cpu_seconds, 0), j.steps * j.particles
+                    j.cpu_seconds + COALESCE(p.cpu_seconds, 0), j.steps * j.particles,
+                    COALESCE(j.error, '')
                  FROM campaign_jobs cj JOIN jobs j ON j.id = cj.job_id
                  LEFT JOIN prefixes p ON p.id = j.prefix_id
                  WHERE cj.campaign_id = ?1 AND cj.variant = ?2 AND cj.rate = ?3 ORDER BY j.seed",
             )
             .map_err(|e| self.sql(e))?;
-        type JobRowData = (String, i64, String, f64, f64, f64);
+        type JobRowData = (String, i64, String, f64, f64, f64, String);
         for rate in &spec.rates {
             let strain = spec.strain_of(rate, scene);
             let jobs: Vec<JobRowData> = jobs_of
@@ -109,15 +110,22 @@ impl Store {
                         r.get(3)?,
                         r.get(4)?,
                         r.get(5)?,
+                        r.get(6)?,
                     ))
                 })
                 .map_err(|e| self.sql(e))?
                 .collect::<std::result::Result<_, _>>()
                 .map_err(|e| self.sql(e))?;
             let mut done = Vec::new();
-            for (id, seed, status, wall, cpu, particle_steps) in &jobs {
-                if JobStatus::parse(status) != Some(JobStatus::Done) {
-                    continue;
+            let mut failed = Vec::new();
+            for (id, seed, status, wall, cpu, particle_steps, error) in &jobs {
+                match JobStatus::parse(status) {
+                    Some(JobStatus::Done) => {}
+                    Some(JobStatus::Failed) => {
+                        failed.push((*seed as u64, error.clone()));
+                        continue;
+                    }
+                    _ => continue,
                 }
                 let mut curves = self.job_curves(id, *seed as u64)?;
                 curves.cost = JobCost {
@@ -132,6 +140,7 @@ impl Store {
                 strain_per_step: strain,
                 strain_rate_per_s: strain_rate_per_s(strain, dt_s),
                 jobs_expected: jobs.len(),
+                failed,
                 jobs: done,
             });
         }

@@ -102,6 +102,16 @@ impl Campaign {
         }
         notes.dedup();
         campaign.warnings.extend(notes);
+        for v in &campaign.variants {
+            if let Some(why) = crate::engine::dashpots::warning(&v.scene.model, &v.scene.protocol) {
+                let of = if v.label.is_empty() {
+                    "its scene".to_string()
+                } else {
+                    format!("variant {:?}", v.label)
+                };
+                campaign.warnings.push(format!("{of}: {why}"));
+            }
+        }
         // A campaign from files is another campaign when a file's content
         // changes (its path alone is in the spec).
         let files: Vec<&str> = jobs

@@ -312,6 +312,7 @@ fn synthetic(seeds: usize, rates: &[(&str, f64)]) -> CampaignData {
                 strain_per_step: v * 1e-14,
                 strain_rate_per_s: v,
                 jobs_expected: seeds,
+                failed: Vec::new(),
                 jobs,
             }
         })

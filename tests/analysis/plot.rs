@@ -67,6 +67,7 @@ fn campaign(rates: &[(&str, f64, usize)]) -> CampaignData {
             strain_per_step: v * 1e-14,
             strain_rate_per_s: v,
             jobs_expected: seeds,
+            failed: Vec::new(),
             jobs: (1..=seeds as u64).map(|s| job(v, s)).collect(),
         })
         .collect();

@@ -5,6 +5,7 @@
 
 mod disk;
 mod failures;
+mod ledger_guard;
 mod lifecycle;
 mod prefix;
 mod slurm;

@@ -136,8 +136,14 @@ fn sliding_counts_the_contacts_at_the_coulomb_limit() {
         "sliding {} of {contacts}",
         free.sliding
     );
-    // A limit no tangential spring reaches: nothing slides, anywhere.
-    let (stuck, _) = run_to_end(&with_mu(1e6));
+    // A limit no tangential spring reaches: nothing slides, anywhere. (Its
+    // springs only stiffen, and incremental Mindlin's stiffening is energy
+    // no force paid for: its books open by 21 % in the relaxation, past the
+    // default guard of 20 %, which this scene lifts knowingly;
+    // docs/stability.md.)
+    let mut never = with_mu(1e6);
+    never.protocol.limits.max_ledger_imbalance = 1.0;
+    let (stuck, _) = run_to_end(&never);
     assert!(stuck.iter().all(|s| s.sliding == 0.0));
     // Friction off: no Coulomb limit to count.
     let mut off = with_mu(0.5);

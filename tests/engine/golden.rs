@@ -9,13 +9,13 @@ use sweep::engine::lanes::Backend;
 use sweep::engine::{JobParams, Simulation, MODEL_VERSION};
 
 /// The model version these hashes belong to.
-const GOLDEN_VERSION: u32 = 4;
+const GOLDEN_VERSION: u32 = 5;
 
 /// (law set, BLAKE3 of the samples' CSV rows and the final state hash).
 const GOLDEN: [(&str, &str); 7] = [
     (
         "all laws",
-        "566706be7b39b917f688dd18ff0ecf938d4b1e02256eaed3607eeee2c5e3687c",
+        "8cea0f05099ca6c02f65b888b0d7fabb30bcb76dce4a0f2c82799005004ff949",
     ),
     (
         "no elastic",
@@ -23,23 +23,23 @@ const GOLDEN: [(&str, &str); 7] = [
     ),
     (
         "no viscous",
-        "0e2af73610b664751157ffb274cfa3d30f5c955b00108c63ed6c26e55e4abe67",
+        "f92fb4ca619b8d3c5f70995c9b56929185593d7601fc619ad715d59d2154fdfa",
     ),
     (
         "no friction",
-        "ea11296d68086ef1d16ec01ae8c8f2b2a59811f1395133c11df4976ed524edbe",
+        "acedd336601fbd5216efcdd7cf84b6929fdc259a45eb8c52fad8cc029b22f31f",
     ),
     (
         "no hamaker",
-        "13532bdcf8f8fbc03cc9d9b3eb1bdd25aaa4218ee29a5fd7b44b069056aa0f32",
+        "94c42f49769309c540573a2ac8f1856503b03a31367f94a0858d50351863f363",
     ),
     (
         "no bonds",
-        "ad7d3c9e6228f77198613ad9669e059e2507cadff3bf8ec05f7b77b605953a67",
+        "bd956c03e8cbda9b64dcf7f9598b9a249bde136743082d283df423deb107d003",
     ),
     (
         "plain Hertz",
-        "3f387cf42ca05e73636b8f9bc5c178d21513c6a355c9a319ae0a0409b83ea281",
+        "47b06d73b078e23b35bef27e1d007f8a0d165ef349c59ca95866b513911824f2",
     ),
 ];
 

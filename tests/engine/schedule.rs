@@ -1,11 +1,17 @@
-//! Compression bookkeeping (MODEL.md §3.3): cell side L₀(1−ε)ⁿ, the shortened
-//! last step, exact target density, step counts of §6, and the sampling grids.
+//! Compression bookkeeping (MODEL.md §3.3): cell side L₀(1−ε)ⁿ, uniform steps
+//! (the default) and the shortened last step (model versions up to 4), exact
+//! target density, step counts of §6, and the sampling grids.
 
 use sweep::engine::params::{JobParams, STUDY_RATES};
 use sweep::engine::schedule::{
-    density_grid, density_of, log_grid, side_for_density, CompressionSchedule,
+    density_grid, density_of, log_grid, side_for_density, CompressionSchedule, CompressionSteps,
 };
 use sweep::engine::units::Units;
+
+/// The study's compression of 1000 particles, 0.5 → 0.95.
+fn study(eps: f64, kind: CompressionSteps) -> CompressionSchedule {
+    CompressionSchedule::between_densities(1000, 0.5, 0.95, eps, kind)
+}
 
 /// (1 − ε)ⁿ by binary exponentiation in double-double arithmetic (≈ 1e−30
 /// relative), independent of the engine's exp(n ln(1 − ε)).
@@ -39,7 +45,7 @@ fn power_dd(eps: f64, mut n: u64) -> f64 {
 #[test]
 fn side_follows_the_power_law_to_1e_12_at_every_rate() {
     for &(name, eps) in &STUDY_RATES {
-        let s = CompressionSchedule::between_densities(1000, 0.5, 0.95, eps);
+        let s = study(eps, CompressionSteps::Shortened);
         let l0 = s.initial_side;
         for n in [1, 2, 10, 1000, s.steps / 3, s.steps / 2, s.steps - 1] {
             let exact = l0 * power_dd(eps, n);
@@ -55,7 +61,7 @@ fn slowest_rate_walked_step_by_step_stays_exact() {
     // checking monotonicity and the side against the double-double power at
     // checkpoints, and that the last step lands exactly on the target.
     let eps = 1e-9;
-    let s = CompressionSchedule::between_densities(1000, 0.5, 0.95, eps);
+    let s = study(eps, CompressionSteps::Shortened);
     assert!(
         s.steps > 320_000_000 && s.steps < 321_000_000,
         "{}",
@@ -89,16 +95,56 @@ fn step_counts_match_model_md_table() {
     // ln(0.95/0.5) / (−2 ln(1 − ε)), rounded up (MODEL.md §6: 32,093 at
     // 1e−5 … 3.2093e8 at 1e−9).
     for &(name, eps) in &STUDY_RATES {
-        let s = CompressionSchedule::between_densities(1000, 0.5, 0.95, eps);
+        let s = study(eps, CompressionSteps::Shortened);
         let closed = ((0.95f64 / 0.5).ln() / (-2.0 * (-eps).ln_1p())).ceil() as u64;
         assert_eq!(s.steps, closed, "{name}");
         let approx = 0.5 * (0.95f64 / 0.5).ln() / eps;
         assert!((s.steps as f64 - approx).abs() / approx < 1e-4, "{name}");
     }
-    let v1 = CompressionSchedule::between_densities(1000, 0.5, 0.95, 1e-5);
+    let v1 = study(1e-5, CompressionSteps::Shortened);
     assert_eq!(v1.steps, 32_093);
-    let v5 = CompressionSchedule::between_densities(1000, 0.5, 0.95, 1e-9);
+    let v5 = study(1e-9, CompressionSteps::Shortened);
     assert!((v5.steps as f64 / 3.2093e8 - 1.0).abs() < 1e-4);
+}
+
+#[test]
+fn uniform_steps_run_the_last_step_at_the_full_rate_and_land_on_the_target() {
+    for &(name, eps) in &STUDY_RATES {
+        let s = study(eps, CompressionSteps::Uniform);
+        let exact = (0.95f64 / 0.5).ln() / (-2.0 * (-eps).ln_1p());
+        assert_eq!(s.steps, exact.round() as u64, "{name}");
+        let applied = s.applied_strain_per_step();
+        assert!(
+            (applied / eps - 1.0).abs() <= 0.5 / s.steps as f64,
+            "{name}: ε' = {applied:e} against ε = {eps:e} over {} steps",
+            s.steps
+        );
+        assert_eq!(s.side_after(s.steps), s.final_side);
+        // Every step's strain rate, the last one's included, is the same to
+        // rounding (the shortened last step's is a fraction of it).
+        let rate = s.strain_rate(0, 1.0);
+        for n in [1, s.steps / 2, s.steps - 2, s.steps - 1] {
+            let r = s.strain_rate(n, 1.0);
+            assert!(
+                (r / rate - 1.0).abs() < 1e-6,
+                "{name}: step {n}: {r:e} against {rate:e}"
+            );
+        }
+        let shortened = study(eps, CompressionSteps::Shortened);
+        let fraction =
+            shortened.strain_rate(shortened.steps - 1, 1.0) / shortened.strain_rate(0, 1.0);
+        assert!(
+            fraction > 0.0 && fraction <= 1.0 + 1e-9,
+            "{name}: {fraction}"
+        );
+    }
+    // v1 (6.761e8 /s) at dt = 0.01 T: the shortened last step runs at 0.09
+    // of the rate, the uniform one at the full rate.
+    let time_s = Units::of(&JobParams::study(1e-5, 1).model.material).time_s;
+    let eps = 6.761e8 * 0.01 * time_s / 2.0;
+    let shortened = study(eps, CompressionSteps::Shortened);
+    let fraction = shortened.strain_rate(shortened.steps - 1, 1.0) / shortened.strain_rate(0, 1.0);
+    assert!((fraction - 0.092).abs() < 0.005, "{fraction}");
 }
 
 #[test]
@@ -121,7 +167,7 @@ fn derived_values_of_model_md_section_6() {
 
 #[test]
 fn density_grid_resolves_steps_of_0_001() {
-    let s = CompressionSchedule::between_densities(1000, 0.5, 0.95, 1e-5);
+    let s = study(1e-5, CompressionSteps::Uniform);
     let grid = density_grid(&s, 1000, 0.001);
     assert_eq!(*grid.last().unwrap(), s.steps);
     assert!(grid.windows(2).all(|w| w[0] < w[1]));

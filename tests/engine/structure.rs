@@ -145,8 +145,8 @@ fn random_sequential_addition_refuses_a_density_beyond_jamming() {
     assert!(err.to_string().contains("placed only"), "{err}");
 }
 
-/// The generator is part of a job's identity; the study's tree keeps the ids
-/// that version 4 gave (the field entered the parameters after them).
+/// The generator is part of a job's identity; the study's tree keeps the
+/// identity bytes it had before the field entered the parameters.
 #[test]
 fn the_generator_is_part_of_the_job_identity() {
     use sweep::engine::params::{InitialStructure, JobParams};
@@ -158,9 +158,15 @@ fn the_generator_is_part_of_the_job_identity() {
     };
     let tree = JobParams::study(1e-5, 1);
     assert_eq!(tree.protocol.initial_structure, InitialStructure::Tree);
-    // The id of the study's v1 job of seed 1, as MODEL_VERSION 4 stored it
-    // before `protocol.initial_structure` existed.
-    assert_eq!(job_id(&tree), "07097f6d4409a02576cd4f900b28e65f");
+    // The identity of the study's tree job has no `initial_structure` key,
+    // as before the field existed.
+    let identity = String::from_utf8(tree.identity_bytes()).unwrap();
+    assert!(!identity.contains("initial_structure"), "{identity}");
+    assert!(
+        identity.starts_with(r#"{"model":"#)
+            && identity.contains(r#""protocol":{"initial_density":"#),
+        "{identity}"
+    );
     let mut rsa = tree.clone();
     rsa.protocol.initial_structure = InitialStructure::Rsa;
     assert_ne!(job_id(&rsa), job_id(&tree));

@@ -454,7 +454,9 @@ impl Simulation {
 
         let st = &self.state;
         if self.plan.grid(st.phase).get(st.next_sample) == Some(&st.phase_step) {
-            let ledger = self.ledger.sample(&self.held(), self.params.units());
+            let held = self.held();
+            self.check_ledger(&held)?;
+            let ledger = self.ledger.sample(&held, self.params.units());
             let st = &mut self.state;
             let mut sample =
                 st.block
@@ -606,6 +608,28 @@ impl Simulation {
                 limits.max_kinetic_energy,
                 vec![fastest],
             );
+        }
+        Ok(())
+    }
+
+    /// The running guard of the energy books (issue 32): at every sample,
+    /// before it is stored, the relative imbalance against
+    /// `limits.max_ledger_imbalance`. Books that do not close mean the step
+    /// does not resolve the dynamics (a stiff dashpot books a hundred times
+    /// the work as "dissipated"): the job stops, and nothing it computed past
+    /// the last sample that balanced is stored.
+    fn check_ledger(&self, held: &Held) -> Result<(), EngineError> {
+        let limit = self.params.protocol.limits.max_ledger_imbalance;
+        let relative = self.ledger.relative_imbalance(held);
+        if relative.abs() > limit {
+            return Err(EngineError::Instability {
+                step: self.state.step,
+                phase: self.state.phase,
+                quantity: "energy ledger imbalance (W - dE - D) over the largest of |W|, D and |E|",
+                value: relative,
+                limit,
+                particles: Vec::new(),
+            });
         }
         Ok(())
     }

@@ -39,8 +39,12 @@ impl PhasePlan {
                 "cell side {final_side:.3} d at the target density is not above twice the neighbour range ({list_range:.3} d): use more particles or a smaller skin"
             )));
         }
-        let compression =
-            CompressionSchedule::new(initial_side, final_side, params.strain_per_step);
+        let compression = CompressionSchedule::new(
+            initial_side,
+            final_side,
+            params.strain_per_step,
+            p.compression_steps,
+        );
         let pre = schedule::steps_for(p.pre_relax_ns, dt_ns);
         let post = schedule::steps_for(p.post_relax_ns, dt_ns);
         let s = &p.sampling;
