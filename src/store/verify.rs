@@ -21,11 +21,22 @@ pub(crate) fn samples_hash_in(
     schema: &str,
     job_id: &str,
 ) -> rusqlite::Result<String> {
-    let mut st = conn.prepare_cached(&format!(
+    let sql = format!(
         "SELECT {} FROM {schema}.samples WHERE job_id = ?1 ORDER BY step",
         SAMPLE_COLUMNS.join(", ")
-    ))?;
-    let mut rows = st.query([job_id])?;
+    );
+    if schema == "main" {
+        hash_rows(conn.prepare_cached(&sql)?.query([job_id])?)
+    } else {
+        // An attached schema (a shard that merge attaches, hashes and
+        // detaches) gets a statement of its own, finalized here: a cached
+        // one would outlive the DETACH.
+        hash_rows(conn.prepare(&sql)?.query([job_id])?)
+    }
+}
+
+/// The BLAKE3 of sample rows of [`SAMPLE_COLUMNS`], by type and bits.
+fn hash_rows(mut rows: rusqlite::Rows) -> rusqlite::Result<String> {
     let mut h = blake3::Hasher::new();
     while let Some(r) = rows.next()? {
         for k in 0..SAMPLE_COLUMNS.len() {

@@ -425,8 +425,12 @@ fn array_of_four_tasks_merged_while_running(cluster: &Cluster, dir: &Path) {
     let out = cluster.sweep_ok(&["submit", SMOKE, "--slurm", "--db", db.to_str().unwrap()]);
     assert!(out.contains("nothing to submit"), "{out}");
 
-    // Shards that do not belong are refused, and nothing is taken from them.
+    // One byte flipped in a shard: refused, the others merged (before the
+    // shards below are swapped and edited).
     let sub = dir.join("smoke.slurm/001");
+    damaged_shard_refused_and_the_rest_merged(cluster, &sub, &pristine, &reference);
+
+    // Shards that do not belong are refused, and nothing is taken from them.
     let shard0 = sub.join("task-0.sqlite");
     let saved = std::fs::read(&shard0).unwrap();
     std::fs::copy(sub.join("task-1.sqlite"), &shard0).unwrap();
@@ -450,8 +454,6 @@ fn array_of_four_tasks_merged_while_running(cluster: &Cluster, dir: &Path) {
         reference,
         "a refused merge changed the database"
     );
-    std::fs::write(&shard0, &saved).unwrap();
-    damaged_shard_refused_and_the_rest_merged(cluster, &sub, &pristine, &reference);
 }
 
 /// One byte flipped in a shard's file, inside a finished job's sample: the
@@ -492,8 +494,12 @@ fn damaged_shard_refused_and_the_rest_merged(
         pristine,
         "SELECT COUNT(*) FROM slurm_task_jobs WHERE task = 2",
     );
-    let (code, _, err) = cluster.sweep(&["merge", "--db", pristine.to_str().unwrap()]);
-    assert_eq!(code, 1, "{err}");
+    let (code, out, err) = cluster.sweep(&["merge", "--db", pristine.to_str().unwrap()]);
+    assert_eq!(code, 1, "{out}{err}");
+    assert!(
+        err.contains("error: 1 shard(s) refused, nothing taken from them (the others are merged)"),
+        "only task 2 is refused, and no error stops the others: {out}{err}"
+    );
     assert!(
         err.contains("task 2: refused")
             && err.contains(&format!("job {job}: its samples do not match the hash")),
@@ -502,7 +508,7 @@ fn damaged_shard_refused_and_the_rest_merged(
     assert_eq!(
         count(pristine, "SELECT COUNT(*) FROM jobs WHERE status = 'done'"),
         8 - task_jobs,
-        "the other shards are merged"
+        "the other shards are merged: {out}{err}"
     );
     std::fs::write(&shard, &saved).unwrap();
     cluster.sweep_ok(&["merge", "--db", pristine.to_str().unwrap()]);
