@@ -364,9 +364,9 @@ pub struct Limits {
     /// |W − ΔE − D| over the largest of |W|, D and |E| (docs/MODEL.md §7),
     /// checked at every sample. Default 0.2: a dashpot the explicit step
     /// does not resolve books 100 % (issue 32), while the model's own
-    /// unbooked term, incremental Mindlin's stiffening, reaches 5–7 % in
-    /// sticky or soft scenes (μ = 2 and 1e6, E = 10 GPa) and 0.4 % in the
-    /// study's v1 job.
+    /// unbooked term, incremental Mindlin's stiffening, reaches −5 % at some
+    /// sample of a sticky scene (μ = 2) and 0.4 % in the study's v1 job
+    /// (docs/stability.md: the scenes it stops).
     pub max_ledger_imbalance: f64,
 }
 
