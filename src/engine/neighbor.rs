@@ -99,13 +99,23 @@ impl PairList {
 /// Scratch of the neighbour search, reused across rebuilds (never serialised).
 #[derive(Clone, Debug, Default)]
 pub struct NeighborSearch {
-    cell_head: Vec<u32>,
-    cell_next: Vec<u32>,
+    /// Where each cell's particles start in the sorted arrays (one more
+    /// entry than cells: the end).
+    cell_start: Vec<u32>,
     cell_of: Vec<u32>,
+    /// The particles sorted by cell, ascending index within a cell, with
+    /// their coordinates, so that a cell's candidates are read in a row.
+    sorted: Vec<u32>,
+    sorted_x: Vec<f64>,
+    sorted_y: Vec<f64>,
+    /// The counting sort's cursor per cell.
+    cell_fill: Vec<u32>,
+    /// One particle's near and far partners (j, images), in scan order: as
+    /// long as the particles, the most a scan of nine distinct cells finds.
+    scratch_near: Vec<(u32, f64, f64)>,
+    scratch_far: Vec<(u32, f64, f64)>,
     fresh: PairList,
 }
-
-const NONE: u32 = u32::MAX;
 
 /// Wrap a coordinate into [0, side).
 #[inline]
@@ -134,6 +144,38 @@ pub fn nearest_image(dx: f64, side: f64) -> (f64, f64) {
 }
 
 impl NeighborSearch {
+    /// A counting sort of the particles by cell (`cells` × `cells` of side
+    /// `cell_size`): each cell's particles in ascending index order, the
+    /// order in which the scan of [`NeighborSearch::rebuild`] visits them.
+    fn sort_by_cell(&mut self, x: &[f64], y: &[f64], cells: usize, cell_size: f64) {
+        let n = x.len();
+        self.cell_start.clear();
+        self.cell_start.resize(cells * cells + 1, 0);
+        self.cell_of.clear();
+        for k in 0..n {
+            let cx = ((x[k] / cell_size) as usize).min(cells - 1);
+            let cy = ((y[k] / cell_size) as usize).min(cells - 1);
+            let c = cy * cells + cx;
+            self.cell_of.push(c as u32);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..cells * cells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.sorted.resize(n, 0);
+        self.sorted_x.resize(n, 0.0);
+        self.sorted_y.resize(n, 0.0);
+        self.cell_fill.clone_from(&self.cell_start);
+        for k in 0..n {
+            let c = self.cell_of[k] as usize;
+            let t = self.cell_fill[c] as usize;
+            self.cell_fill[c] += 1;
+            self.sorted[t] = k as u32;
+            self.sorted_x[t] = x[k];
+            self.sorted_y[t] = y[k];
+        }
+    }
+
     /// Rebuild `pairs` for all pairs closer than `range`, carrying history
     /// over; those at `near_range` or beyond go to the far pairs.
     ///
@@ -159,44 +201,52 @@ impl NeighborSearch {
         let cells = (side / range).floor() as usize;
         if cells >= 3 {
             let cell_size = side / cells as f64;
-            self.cell_head.clear();
-            self.cell_head.resize(cells * cells, NONE);
-            self.cell_next.clear();
-            self.cell_next.resize(n, NONE);
-            self.cell_of.clear();
-            self.cell_of.resize(n, 0);
-            // Insert in reverse so that each cell's chain runs in ascending index order.
-            for k in (0..n).rev() {
-                let cx = ((x[k] / cell_size) as usize).min(cells - 1);
-                let cy = ((y[k] / cell_size) as usize).min(cells - 1);
-                let c = cy * cells + cx;
-                self.cell_of[k] = c as u32;
-                self.cell_next[k] = self.cell_head[c];
-                self.cell_head[c] = k as u32;
-            }
+            self.sort_by_cell(x, y, cells, cell_size);
+            self.scratch_near.resize(n, (0, 0.0, 0.0));
+            self.scratch_far.resize(n, (0, 0.0, 0.0));
+            let around = |c: usize| {
+                [
+                    if c == 0 { cells - 1 } else { c - 1 },
+                    c,
+                    if c + 1 == cells { 0 } else { c + 1 },
+                ]
+            };
             for a in 0..n {
                 let start = self.fresh.len();
                 let c = self.cell_of[a] as usize;
-                let (cx, cy) = (c % cells, c / cells);
-                for oy in [cells - 1, 0, 1] {
-                    for ox in [cells - 1, 0, 1] {
-                        let nc = ((cy + oy) % cells) * cells + (cx + ox) % cells;
-                        let mut b = self.cell_head[nc];
-                        while b != NONE {
-                            let bu = b as usize;
-                            if bu > a {
-                                let (dx, kx) = nearest_image(x[bu] - x[a], side);
-                                let (dy, ky) = nearest_image(y[bu] - y[a], side);
-                                let r2 = dx * dx + dy * dy;
-                                if r2 < near2 {
-                                    self.fresh.push(a as u32, b, kx, ky);
-                                } else if r2 < range2 {
-                                    self.fresh.push_far(a as u32, b, kx, ky);
-                                }
-                            }
-                            b = self.cell_next[bu];
+                let (xa, ya) = (x[a], y[a]);
+                let (mut near_count, mut far_count) = (0, 0);
+                for row in around(c / cells) {
+                    for col in around(c % cells) {
+                        let nc = row * cells + col;
+                        let (s, e) = (
+                            self.cell_start[nc] as usize,
+                            self.cell_start[nc + 1] as usize,
+                        );
+                        // Branch-free: every candidate is written to both
+                        // scratch lists, and each list's length advances
+                        // only if it belongs there (the scan's order kept).
+                        for t in s..e {
+                            let b = self.sorted[t];
+                            let (dx, kx) = nearest_image(self.sorted_x[t] - xa, side);
+                            let (dy, ky) = nearest_image(self.sorted_y[t] - ya, side);
+                            let r2 = dx * dx + dy * dy;
+                            let later = b as usize > a;
+                            let within_near = r2 < near2;
+                            let near = later & within_near;
+                            let far = later & !within_near & (r2 < range2);
+                            self.scratch_near[near_count] = (b, kx, ky);
+                            near_count += usize::from(near);
+                            self.scratch_far[far_count] = (b, kx, ky);
+                            far_count += usize::from(far);
                         }
                     }
+                }
+                for &(b, kx, ky) in &self.scratch_near[..near_count] {
+                    self.fresh.push(a as u32, b, kx, ky);
+                }
+                for &(b, kx, ky) in &self.scratch_far[..far_count] {
+                    self.fresh.push_far(a as u32, b, kx, ky);
                 }
                 sort_segment(&mut self.fresh, start);
             }

@@ -14,6 +14,9 @@ pub struct Hamaker {
     pub cutoff: f64,
     /// f_a at the cutoff, subtracted everywhere inside it.
     pub shift: f64,
+    /// The unshifted energy at the cutoff, which [`Hamaker::energy`] subtracts
+    /// (computed once: a logarithm per pair and sample otherwise).
+    pub cutoff_energy: f64,
 }
 
 /// Unshifted Hamaker force magnitude between two unit spheres at centre distance r > 1.
@@ -39,6 +42,7 @@ impl Hamaker {
             min_distance: 1.0 + min_gap,
             cutoff,
             shift: sphere_force(constant, cutoff),
+            cutoff_energy: sphere_energy(constant, cutoff),
         }
     }
 
@@ -64,8 +68,7 @@ impl Hamaker {
             return 0.0;
         }
         let outer = |r: f64| {
-            sphere_energy(self.constant, r) - sphere_energy(self.constant, self.cutoff)
-                + self.shift * (self.cutoff - r)
+            sphere_energy(self.constant, r) - self.cutoff_energy + self.shift * (self.cutoff - r)
         };
         if r >= self.min_distance {
             outer(r)

@@ -48,21 +48,21 @@ impl std::fmt::Debug for ParticleSums {
 
 impl ParticleSums {
     /// Zeroed records for the `n` particles of `kin`, and their packed
-    /// kinematics (allocating only when `n` grows).
+    /// kinematics (allocating only when `n` grows). Inlined into each
+    /// kernel instance, so that the pass runs on its backend's vectors.
+    #[inline(always)]
     fn reset(&mut self, kin: &Kinematics) -> (&mut [Record], &[Packed]) {
         let n = kin.x.len();
-        self.sums.clear();
         self.sums.resize(n, Record::default());
-        self.packed.clear();
-        self.packed.extend(
-            kin.x[..n]
-                .iter()
-                .zip(&kin.y[..n])
-                .zip(&kin.vx[..n])
-                .zip(&kin.vy[..n])
-                .map(|(((&x, &y), &vx), &vy)| Packed([x, y, vx, vy])),
-        );
-        (&mut self.sums, &self.packed)
+        self.packed.resize(n, Packed::default());
+        let (sums, packed) = (&mut self.sums[..n], &mut self.packed[..n]);
+        let (x, y, vx, vy) = (&kin.x[..n], &kin.y[..n], &kin.vx[..n], &kin.vy[..n]);
+        // One pass: the zeroed sum and the packed kinematics of each particle.
+        for k in 0..n {
+            sums[k] = Record::default();
+            packed[k] = Packed([x[k], y[k], vx[k], vy[k]]);
+        }
+        (sums, packed)
     }
 }
 
@@ -231,33 +231,37 @@ pub(super) unsafe fn evaluate<
         // SAFETY: as above.
         unsafe { add_chunk::<F, B>(sums, &pi[q0..np], &pj[q0..np], &out, 0) };
     }
-    // The far pairs: the attraction only, pipelined likewise (the attraction
-    // of chunk c + 1 before the sum of chunk c).
+    // The far pairs: the attraction only, in a pipeline of three stages
+    // (see [`FarRing`]): in each round the separation and distance of chunk
+    // c, the attraction of chunk c − 1 and the sum of chunk c − 2, so that
+    // no stage waits on the one before it in the same round.
     if H {
         let nf = pairs.far.len();
         let f = &pairs.far;
         let (fi, fj) = (&f.i[..nf], &f.j[..nf]);
         let lists = (fi, fj, &f.image_x[..nf], &f.image_y[..nf]);
+        let mut far = FarRing::<L> {
+            dx: [0.0; RING],
+            dy: [0.0; RING],
+            r: [0.0; RING],
+            in_range: [none; RING / WIDTH],
+        };
         let full = nf / WIDTH;
-        for c in 0..=full {
+        for c in 0..full + 2 {
             if c < full {
-                let (q0, slot) = (c * WIDTH, (c & 1) * WIDTH);
+                let slot = (c & 1) * WIDTH;
                 unsafe {
-                    attraction::<L, true>(
-                        &coef,
-                        &src,
-                        lists,
-                        (q0, WIDTH),
-                        &mut out,
-                        slot,
-                        &mut totals,
-                    )
+                    far_distance::<L, true>(&coef, &src, lists, (c * WIDTH, WIDTH), &mut far, slot)
                 };
             }
-            if c > 0 {
-                let (q0, slot) = ((c - 1) * WIDTH, ((c - 1) & 1) * WIDTH);
-                // SAFETY: as above.
+            if c >= 1 && c <= full {
+                let slot = ((c - 1) & 1) * WIDTH;
+                unsafe { far_attraction::<L>(&coef, &far, slot, &mut out, slot, &mut totals) };
+            }
+            if c >= 2 {
+                let (q0, slot) = ((c - 2) * WIDTH, (c & 1) * WIDTH);
                 let (bi, bj) = (&fi[q0..q0 + WIDTH], &fj[q0..q0 + WIDTH]);
+                // SAFETY: every index is below the particle count (above).
                 unsafe { add_chunk::<false, false>(sums, bi, bj, &out, slot) };
             }
         }
@@ -265,7 +269,8 @@ pub(super) unsafe fn evaluate<
         if q0 < nf {
             let m = nf - q0;
             unsafe {
-                attraction::<L, false>(&coef, &src, lists, (q0, m), &mut out, 0, &mut totals)
+                far_distance::<L, false>(&coef, &src, lists, (q0, m), &mut far, 0);
+                far_attraction::<L>(&coef, &far, 0, &mut out, 0, &mut totals);
             };
             // SAFETY: as above.
             unsafe { add_chunk::<false, false>(sums, &fi[q0..nf], &fj[q0..nf], &out, 0) };
@@ -282,18 +287,31 @@ pub(super) unsafe fn evaluate<
     unsafe { totals.finish(step.pair.history_dt) }
 }
 
-/// The attraction of eight far pairs at `(q0, n)` of the far list (they
-/// cannot touch): f = −f_a n on j, into `out` at `slot`.
+/// The far pipeline's ring: separations and distances of two chunks of
+/// eight far pairs (its first stage's output, its second stage's input).
+/// The far pairs need only the attraction, a chain of a square root, a
+/// polynomial and a division per chunk whose latency one chunk cannot hide:
+/// with the stages of three chunks in one round, the divider works while
+/// the gathers and the sums of the others go on. The operations on each
+/// pair are those of one pass, in the same order, so the bits are too.
+pub(super) struct FarRing<L: Lanes> {
+    dx: [f64; RING],
+    dy: [f64; RING],
+    r: [f64; RING],
+    in_range: [L::M; RING / WIDTH],
+}
+
+/// The far pipeline's first stage: separation and distance of the far
+/// pairs at `(q0, n)` of the far list, into `far` at `slot`.
 #[inline(always)]
 #[allow(clippy::type_complexity)]
-unsafe fn attraction<L: Lanes, const FULL: bool>(
+unsafe fn far_distance<L: Lanes, const FULL: bool>(
     coef: &LaneCoefficients<L>,
     src: &Sources,
     (pi, pj, image_x, image_y): (&[u32], &[u32], &[f64], &[f64]),
     (q0, n): (usize, usize),
-    out: &mut PairOut,
+    far: &mut FarRing<L>,
     slot: usize,
-    totals: &mut Totals<L>,
 ) {
     unsafe {
         let (ii, jj) = indices::<L, FULL>(pi.as_ptr(), pj.as_ptr(), q0, n);
@@ -307,14 +325,36 @@ unsafe fn attraction<L: Lanes, const FULL: bool>(
             q0,
             n,
         );
-        let in_range = valid::<L, FULL>(L::lt(r2, coef.cutoff2), n);
-        let r = L::sqrt(r2);
+        far.in_range[slot / WIDTH] = valid::<L, FULL>(L::lt(r2, coef.cutoff2), n);
+        L::store(far.dx.as_mut_ptr().add(slot), dx);
+        L::store(far.dy.as_mut_ptr().add(slot), dy);
+        L::store(far.r.as_mut_ptr().add(slot), L::sqrt(r2));
+    }
+}
+
+/// The far pipeline's second stage: the attraction of the chunk at `slot`
+/// of `far` (far pairs cannot touch), f = −f_a n on j, into `out` at
+/// `out_slot`, and its virial.
+#[inline(always)]
+unsafe fn far_attraction<L: Lanes>(
+    coef: &LaneCoefficients<L>,
+    far: &FarRing<L>,
+    slot: usize,
+    out: &mut PairOut,
+    out_slot: usize,
+    totals: &mut Totals<L>,
+) {
+    unsafe {
+        let dx = L::load(far.dx.as_ptr().add(slot));
+        let dy = L::load(far.dy.as_ptr().add(slot));
+        let r = L::load(far.r.as_ptr().add(slot));
+        let in_range = far.in_range[slot / WIDTH];
         let (inv_r, fa) = geometry::hamaker::<L>(coef, r);
         let f_normal = L::sub(coef.zero, fa);
         let fxj = L::keep(in_range, L::mul(f_normal, L::mul(dx, inv_r)));
         let fyj = L::keep(in_range, L::mul(f_normal, L::mul(dy, inv_r)));
         totals.add_virial(fxj, fyj, dx, dy);
-        L::store_pairs(out.force.as_mut_ptr().add(slot).cast(), fxj, fyj);
+        L::store_pairs(out.force.as_mut_ptr().add(out_slot).cast(), fxj, fyj);
     }
 }
 
