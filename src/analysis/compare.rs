@@ -5,9 +5,10 @@
 //! The statistics (`../shared/NUMERICS.md`):
 //! - the difference d = m_v − m_r of the means has SE = √(s_v²/n_v + s_r²/n_r),
 //!   with Welch–Satterthwaite degrees of freedom and Student's t quantiles
-//!   (seeds are few); for the relaxation times, which only the ensemble fit
-//!   has, the SE is the fit's bootstrap error over seeds and the quantiles
-//!   are normal;
+//!   (seeds are few); for the ensemble observables, which only the fits
+//!   have (eq. 4's p₀, p₁, τ₁, p₂, τ₂ per rate; eq. 9's β, α, k_v and the
+//!   asymptote's a, b over all rates, as rate "all"), the SE is the fit's
+//!   bootstrap error over seeds and the quantiles are normal;
 //! - *equivalent* when the 90 % confidence interval of d lies inside ±δ
 //!   (two one-sided tests at 5 %, TOST);
 //! - *different* when the two-sided Welch test rejects d = 0 at 5 % after
@@ -28,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 
 use super::data::CampaignData;
-use super::observables::{Observable, Tolerance};
+use super::observables::{FitSlot, Observable, Scope, Tolerance};
 use super::stats;
 use crate::engine::contact::Coefficients;
 
@@ -91,7 +92,7 @@ pub struct Comparison {
     pub p_holm: f64,
     pub verdict: Verdict,
     /// The test: "paired" (per-seed differences), "welch", or "bootstrap"
-    /// (the relaxation times, from the fits' bootstrap errors).
+    /// (the ensemble observables, from the fits' bootstrap errors).
     pub test: String,
     /// For an undecided verdict: seeds per side that would decide it.
     pub seeds_needed: Option<u64>,
@@ -121,15 +122,94 @@ pub struct VariantCost {
     pub speedup: f64,
 }
 
-/// One variant's input: its finished jobs, and the relaxation times of its
-/// two-exponential fits per rate, (τ₁, SE, τ₂, SE) in ns, where both
-/// amplitudes p₁, p₂ of the fit are significant (a flat relaxation fitted with
-/// two exponentials of negligible amplitude has no time scales to compare).
+/// The rate of the comparisons of a campaign's fits over all its rates
+/// (eq. 9's β, α, k_v; the asymptote's a, b).
+pub const ALL_RATES: &str = "all";
+
+/// A value of an ensemble fit and its standard error: the bootstrap's
+/// spread over seeds where there is one, else the fit's own 1σ.
+pub type Estimate = (f64, f64);
+
+/// The ensemble observables of one variant, read off its analysis.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnsembleFits {
+    /// Per rate: p₀, p₁, τ₁, p₂, τ₂ of its relaxation fit (eq. 4), in MPa
+    /// and ns. p₀ wherever a relaxation was fitted; the two stages' values
+    /// only from a two-exponential fit whose amplitudes are both above
+    /// twice their error (a flat relaxation fitted with two exponentials
+    /// of negligible amplitude has no stages to compare).
+    pub rates: Vec<(String, [Option<Estimate>; 5])>,
+    /// β, α, k_v of the rate law and a, b of the asymptote (None where the
+    /// campaign has no such fit, or α was held fixed).
+    pub campaign: [Option<Estimate>; 5],
+}
+
+impl EnsembleFits {
+    /// The fits of one analysis, with their bootstrap errors.
+    pub fn of(report: &super::AnalysisReport) -> Self {
+        let se = |boot: f64, fit: f64| if boot.is_finite() { boot } else { fit };
+        let estimate =
+            |x: f64, e: f64| (x.is_finite() && e.is_finite() && e > 0.0).then_some((x, e));
+        let rates = report
+            .relaxation_fits
+            .iter()
+            .map(|f| {
+                let (b, x) = (f.bootstrap_err, &f.fit);
+                let stages = x.model == super::relaxation::RelaxationModel::TwoExponentials
+                    && x.p1.abs() > 2.0 * se(b[1], x.p1_err)
+                    && x.p2.abs() > 2.0 * se(b[3], x.p2_err);
+                let stage = |v: f64, e: f64| if stages { estimate(v, e) } else { None };
+                (
+                    f.rate.clone(),
+                    [
+                        estimate(x.p0, se(b[0], x.p0_err)),
+                        stage(x.p1, se(b[1], x.p1_err)),
+                        stage(x.tau1_ns, se(b[2], x.tau1_err)),
+                        stage(x.p2, se(b[3], x.p2_err)),
+                        stage(x.tau2_ns, se(b[4], x.tau2_err)),
+                    ],
+                )
+            })
+            .collect();
+        let law = report.rate_law.as_ref();
+        let asymptote = report.asymptote.as_ref();
+        let boot = report.asymptote_bootstrap_err;
+        let campaign = [
+            law.and_then(|l| estimate(l.stage1.beta, se(l.beta_bootstrap_err, l.stage1.beta_err))),
+            law.filter(|l| !l.law.alpha_fixed)
+                .and_then(|l| estimate(l.law.alpha, se(l.alpha_bootstrap_err, l.law.alpha_err))),
+            law.and_then(|l| estimate(l.k_v, se(l.k_v_bootstrap_err, l.k_v_err))),
+            asymptote.and_then(|a| estimate(a.a, se(boot[0], a.a_err))),
+            asymptote.and_then(|a| estimate(a.b, se(boot[1], a.b_err))),
+        ];
+        EnsembleFits { rates, campaign }
+    }
+
+    /// The value of an ensemble observable at `rate` (ignored for the
+    /// campaign's fits), None for a per-job observable.
+    pub fn get(&self, rate: &str, o: Observable) -> Option<Estimate> {
+        match o.fit_slot()? {
+            FitSlot::Rate(q) => self
+                .rates
+                .iter()
+                .find(|(r, _)| r == rate)
+                .and_then(|(_, v)| v[q]),
+            FitSlot::Campaign(q) => self.campaign[q],
+        }
+    }
+
+    /// Whether the two relaxation stages of `rate` have values to compare.
+    pub fn has_stages(&self, rate: &str) -> bool {
+        self.get(rate, Observable::Tau1).is_some()
+    }
+}
+
+/// One variant's input: its finished jobs, and its ensemble fits.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VariantData {
     pub label: String,
     pub data: CampaignData,
-    pub relaxation_times: Vec<(String, [f64; 4])>,
+    pub fits: EnsembleFits,
 }
 
 /// Everything `sweep compare` computes.
@@ -293,16 +373,6 @@ fn seeds_needed(
     Some(hi)
 }
 
-/// The τ of a rate's two-exponential fit: (value, SE).
-fn tau_of(v: &VariantData, rate: &str, o: Observable) -> Option<(f64, f64)> {
-    let (_, t) = v.relaxation_times.iter().find(|(r, _)| r == rate)?;
-    let (x, e) = match o {
-        Observable::Tau1 => (t[0], t[1]),
-        _ => (t[2], t[3]),
-    };
-    (x.is_finite() && e.is_finite() && e > 0.0).then_some((x, e))
-}
-
 /// The two sides of one comparison before the test: each side's statistics,
 /// the per-seed differences of a paired design (three or more), and the
 /// correlation of the per-seed values.
@@ -335,9 +405,10 @@ fn per_job_sides(
     }
 }
 
-/// Both sides of a relaxation time from the ensemble fits and their
-/// bootstrap errors; None when either side has no such τ.
-fn relaxation_time_sides(
+/// Both sides of an ensemble observable (at `rate`, or over all rates)
+/// from the fits and their bootstrap errors; None when either side has no
+/// value.
+fn ensemble_sides(
     reference: &VariantData,
     reference_jobs: usize,
     variant: &VariantData,
@@ -345,21 +416,17 @@ fn relaxation_time_sides(
     rate: &str,
     o: Observable,
 ) -> Option<Sides> {
-    let (mr, er) = tau_of(reference, rate, o)?;
-    let (mv, ev) = tau_of(variant, rate, o)?;
+    let (mr, er) = reference.fits.get(rate, o)?;
+    let (mv, ev) = variant.fits.get(rate, o)?;
+    let stat = |n: usize, mean: f64, sem: f64| Stat {
+        n,
+        mean,
+        sd: f64::NAN,
+        sem,
+    };
     Some(Sides {
-        reference: Stat {
-            n: reference_jobs,
-            mean: mr,
-            sd: f64::NAN,
-            sem: er,
-        },
-        value: Stat {
-            n: variant_jobs,
-            mean: mv,
-            sd: f64::NAN,
-            sem: ev,
-        },
+        reference: stat(reference_jobs, mr, er),
+        value: stat(variant_jobs, mv, ev),
         paired_differences: None,
         paired_r: None,
     })
@@ -437,8 +504,31 @@ fn comparison(
         per_job_sides(&r.data, k, &v.data, kv, o, paired)
     } else {
         let variant_jobs = v.data.rates[kv].jobs.len();
-        relaxation_time_sides(r, rate.jobs.len(), v, variant_jobs, &rate.name, o)?
+        ensemble_sides(r, rate.jobs.len(), v, variant_jobs, &rate.name, o)?
     };
+    tested(&v.label, &rate.name, o, sides, rule)
+}
+
+/// One variant against the reference on a fit over all rates.
+fn campaign_comparison(
+    r: &VariantData,
+    v: &VariantData,
+    o: Observable,
+    rule: Tolerance,
+) -> Option<Comparison> {
+    let jobs = |d: &VariantData| d.data.rates.iter().map(|x| x.jobs.len()).sum::<usize>();
+    let sides = ensemble_sides(r, jobs(r), v, jobs(v), ALL_RATES, o)?;
+    tested(&v.label, ALL_RATES, o, sides, rule)
+}
+
+/// The comparison of two sides, before Holm's adjustment and the verdict.
+fn tested(
+    variant: &str,
+    rate: &str,
+    o: Observable,
+    sides: Sides,
+    rule: Tolerance,
+) -> Option<Comparison> {
     let (rs, vs) = (sides.reference, sides.value);
     if rs.n == 0 || vs.n == 0 {
         return None;
@@ -453,8 +543,8 @@ fn comparison(
         test,
     } = diff;
     Some(Comparison {
-        variant: v.label.clone(),
-        rate: rate.name.clone(),
+        variant: variant.to_string(),
+        rate: rate.to_string(),
         observable: o,
         reference: rs,
         value: vs,
@@ -477,7 +567,8 @@ fn comparison(
 }
 
 /// Every comparison, rate by rate of the reference, variant by variant, in
-/// the order of `observables`.
+/// the order of `observables`; then the fits over all rates, variant by
+/// variant.
 fn comparisons(
     variants: &[VariantData],
     reference: usize,
@@ -491,9 +582,14 @@ fn comparisons(
             let Some(kv) = v.data.rates.iter().position(|x| x.name == rate.name) else {
                 continue;
             };
-            for &o in observables {
+            for &o in observables.iter().filter(|o| o.scope() != Scope::Campaign) {
                 out.extend(comparison(r, k, v, kv, o, tolerance(o)));
             }
+        }
+    }
+    for v in variants.iter().filter(|v| v.label != r.label) {
+        for &o in observables.iter().filter(|o| o.scope() == Scope::Campaign) {
+            out.extend(campaign_comparison(r, v, o, tolerance(o)));
         }
     }
     out
@@ -591,13 +687,20 @@ fn failed_jobs_rule(
 ) -> Vec<String> {
     let failed_at = |label: &str, rate: &str| -> Option<(usize, usize, usize)> {
         let v = variants.iter().find(|v| v.label == label)?;
-        let r = v.data.rates.iter().find(|r| r.name == rate)?;
-        let books = r
-            .failed
+        // A fit over all rates holds every rate's failures.
+        let rates: Vec<_> = v
+            .data
+            .rates
+            .iter()
+            .filter(|r| rate == ALL_RATES || r.name == rate)
+            .collect();
+        let failed: Vec<_> = rates.iter().flat_map(|r| &r.failed).collect();
+        let books = failed
             .iter()
             .filter(|(_, why)| why.contains(super::LEDGER_FAILURE))
             .count();
-        (!r.failed.is_empty()).then_some((r.failed.len(), r.jobs_expected, books))
+        let of = rates.iter().map(|r| r.jobs_expected).sum();
+        (!failed.is_empty()).then_some((failed.len(), of, books))
     };
     let mut notes = std::collections::BTreeSet::new();
     let reference_label = variants[reference].label.clone();
@@ -696,37 +799,6 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<usize> {
         .collect()
 }
 
-/// The relaxation times a variant's analysis gives the comparison, per rate
-/// (τ₁, SE, τ₂, SE in ns; the bootstrap's SE where there is one, else the
-/// fit's): only two-exponential fits whose amplitudes are both above twice
-/// their error, so that the two stages' time scales mean something (the
-/// rule of `sweep compare` and of `sweep report`'s comparison computed anew).
-pub fn significant_relaxation_times(report: &super::AnalysisReport) -> Vec<(String, [f64; 4])> {
-    let se = |boot: f64, fit: f64| if boot.is_finite() { boot } else { fit };
-    report
-        .relaxation_fits
-        .iter()
-        .filter(|f| {
-            let (b, x) = (f.bootstrap_err, &f.fit);
-            x.model == super::relaxation::RelaxationModel::TwoExponentials
-                && x.p1.abs() > 2.0 * se(b[1], x.p1_err)
-                && x.p2.abs() > 2.0 * se(b[3], x.p2_err)
-        })
-        .map(|f| {
-            let b = f.bootstrap_err;
-            (
-                f.rate.clone(),
-                [
-                    f.fit.tau1_ns,
-                    se(b[2], f.fit.tau1_err),
-                    f.fit.tau2_ns,
-                    se(b[4], f.fit.tau2_err),
-                ],
-            )
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -756,6 +828,40 @@ mod tests {
         assert!(b > a, "{a} {b}");
         // |d| = 0: t · √(2/n) ≤ 1 needs n ≥ 2 t², about 6–7 seeds.
         assert!((5..=8).contains(&a), "{a}");
+    }
+
+    #[test]
+    fn each_ensemble_observable_reads_its_own_fit_value() {
+        // Distinct values in every slot: 10 + q at rate "r", 20 + q over all rates.
+        let slot = |v: f64| Some((v, 0.5));
+        let fits = EnsembleFits {
+            rates: vec![(
+                "r".into(),
+                [slot(10.0), slot(11.0), slot(12.0), slot(13.0), slot(14.0)],
+            )],
+            campaign: [slot(20.0), slot(21.0), slot(22.0), slot(23.0), slot(24.0)],
+        };
+        let expect = [
+            (Observable::P0, 10.0),
+            (Observable::P1, 11.0),
+            (Observable::Tau1, 12.0),
+            (Observable::P2, 13.0),
+            (Observable::Tau2, 14.0),
+            (Observable::Beta, 20.0),
+            (Observable::Alpha, 21.0),
+            (Observable::Kv, 22.0),
+            (Observable::AsymptoteA, 23.0),
+            (Observable::AsymptoteB, 24.0),
+        ];
+        for o in Observable::ALL {
+            let want = expect.iter().find(|(e, _)| *e == o).map(|(_, v)| (*v, 0.5));
+            assert_eq!(fits.get("r", o), want, "{}", o.name());
+            assert_eq!(o.per_job(), want.is_none(), "{}", o.name());
+        }
+        // A rate without a fit has none of the per-rate values, and the
+        // campaign's do not depend on the rate asked.
+        assert_eq!(fits.get("other", Observable::P0), None);
+        assert_eq!(fits.get("other", Observable::Beta), slot(20.0));
     }
 
     #[test]

@@ -114,6 +114,10 @@ pub struct RateLaw {
     /// k_v (MPa s^α) and c₀ = −k_v v_ref^α (MPa), with 1σ.
     pub k_v: f64,
     pub k_v_err: f64,
+    /// The bootstrap spread of k_v over seeds (NaN without bootstrap, and in
+    /// reports stored before it was computed).
+    #[serde(default = "not_a_number")]
+    pub k_v_bootstrap_err: f64,
     pub c0_mpa: f64,
     pub c0_err: f64,
     /// "power" or "logarithmic", by `criterion`.
@@ -573,6 +577,7 @@ fn rate_law(s: &Setup, curves: &Curves, reference: usize) -> Result<RateLaw, Str
         stage1,
         alpha_bootstrap_err: f64::NAN,
         k_v,
+        k_v_bootstrap_err: f64::NAN,
         k_v_err,
         c0_mpa: c0,
         c0_err: law.big_k_err,
@@ -638,6 +643,7 @@ struct Bootstrap {
     relaxation: Vec<Vec<[f64; 5]>>,
     beta: Vec<f64>,
     alpha: Vec<f64>,
+    k_v: Vec<f64>,
     /// Per rate-law coefficient: c_v of each resample.
     c: Vec<Vec<f64>>,
     a: Vec<f64>,
@@ -683,6 +689,8 @@ fn bootstrap(
             if let Ok(fit) = fit_rate_law(s, &c, r) {
                 out.beta.push(fit.stage1.beta);
                 out.alpha.push(fit.law.alpha);
+                let v_ref = data.rates[r].strain_rate_per_s;
+                out.k_v.push(fit.law.big_k / v_ref.powf(fit.law.alpha));
                 for (m, coef) in law.coefficients.iter().enumerate() {
                     let fitted = |&k: &usize| data.rates[k].name == coef.rate;
                     if let Some(pos) = fit.rates.iter().position(fitted) {
@@ -708,6 +716,7 @@ fn apply_bootstrap(
 ) -> Vec<RelaxationResult> {
     if let Some(law) = rate_law {
         law.beta_bootstrap_err = spread(&boot.beta);
+        law.k_v_bootstrap_err = spread(&boot.k_v);
         law.alpha_bootstrap_err = if law.law.alpha_fixed {
             0.0
         } else {
@@ -799,4 +808,8 @@ pub fn analyze(data: &CampaignData, options: &AnalysisOptions) -> AnalysisReport
         asymptote,
         asymptote_bootstrap_err: [spread(&boot.a), spread(&boot.b)],
     }
+}
+
+fn not_a_number() -> f64 {
+    f64::NAN
 }

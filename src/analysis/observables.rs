@@ -16,7 +16,16 @@
 //!   as above: not the block mean, which lags it);
 //! - `k_0.95`: the coordination number at ρ = 0.95.
 //!
-//! Per ensemble (from the relaxation fit): `tau1_ns`, `tau2_ns`.
+//! Per rate, from the ensemble's relaxation fit (eq. 4 of the study,
+//! p(t) = p₀ + p₁ e^{−t/τ₁} + p₂ e^{−t/τ₂}): `p0_mpa`, `p1_mpa`, `tau1_ns`,
+//! `p2_mpa`, `tau2_ns`.
+//!
+//! Over all rates, from the campaign's fits: eq. (9)'s `beta`, `alpha` and
+//! `k_v` (the rate law), and the asymptote's `asymptote_a`, `asymptote_b`
+//! (k_av(ρ) = a + bρ²).
+//!
+//! The ensemble observables have no value per job: their standard errors
+//! are the bootstrap spreads over seeds of `sweep analyze`.
 
 use serde::{Deserialize, Serialize};
 
@@ -32,8 +41,36 @@ pub enum Observable {
     PRelaxed,
     DropPct,
     K095,
+    P0,
+    P1,
     Tau1,
+    P2,
     Tau2,
+    Beta,
+    Alpha,
+    Kv,
+    AsymptoteA,
+    AsymptoteB,
+}
+
+/// The place of an ensemble observable among the fits' values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FitSlot {
+    /// Index into a rate's (p₀, p₁, τ₁, p₂, τ₂).
+    Rate(usize),
+    /// Index into the campaign's (β, α, k_v, a, b).
+    Campaign(usize),
+}
+
+/// Where an observable's value comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// One value per finished job.
+    Job,
+    /// One value per rate, from the ensemble's relaxation fit.
+    Rate,
+    /// One value per variant, from the fits over all its rates.
+    Campaign,
 }
 
 /// How a tolerance δ is meant.
@@ -78,7 +115,7 @@ fn fmt_pct(v: f64) -> String {
 }
 
 impl Observable {
-    pub const ALL: [Observable; 9] = [
+    pub const ALL: [Observable; 17] = [
         Observable::P080,
         Observable::P085,
         Observable::P090,
@@ -86,8 +123,16 @@ impl Observable {
         Observable::PRelaxed,
         Observable::DropPct,
         Observable::K095,
+        Observable::P0,
+        Observable::P1,
         Observable::Tau1,
+        Observable::P2,
         Observable::Tau2,
+        Observable::Beta,
+        Observable::Alpha,
+        Observable::Kv,
+        Observable::AsymptoteA,
+        Observable::AsymptoteB,
     ];
 
     pub fn name(self) -> &'static str {
@@ -99,8 +144,16 @@ impl Observable {
             Observable::PRelaxed => "p_relaxed",
             Observable::DropPct => "drop_pct",
             Observable::K095 => "k_0.95",
+            Observable::P0 => "p0_mpa",
+            Observable::P1 => "p1_mpa",
             Observable::Tau1 => "tau1_ns",
+            Observable::P2 => "p2_mpa",
             Observable::Tau2 => "tau2_ns",
+            Observable::Beta => "beta",
+            Observable::Alpha => "alpha",
+            Observable::Kv => "k_v",
+            Observable::AsymptoteA => "asymptote_a",
+            Observable::AsymptoteB => "asymptote_b",
         }
     }
 
@@ -120,17 +173,63 @@ impl Observable {
             .collect()
     }
 
-    /// Whether each job has a value (else only the ensemble fit has one).
+    /// Whether each job has a value (else only the ensemble fits have one).
     pub fn per_job(self) -> bool {
-        !matches!(self, Observable::Tau1 | Observable::Tau2)
+        self.scope() == Scope::Job
+    }
+
+    pub fn scope(self) -> Scope {
+        match self.fit_slot() {
+            None => Scope::Job,
+            Some(FitSlot::Rate(_)) => Scope::Rate,
+            Some(FitSlot::Campaign(_)) => Scope::Campaign,
+        }
+    }
+
+    /// Where the fits hold an ensemble observable (None for a per-job one):
+    /// the place in a rate's (p₀, p₁, τ₁, p₂, τ₂), or in the campaign's
+    /// (β, α, k_v, a, b). The one list of which observable is which: every
+    /// other match on the kind goes through it.
+    pub fn fit_slot(self) -> Option<FitSlot> {
+        match self {
+            Observable::P080
+            | Observable::P085
+            | Observable::P090
+            | Observable::P095
+            | Observable::PRelaxed
+            | Observable::DropPct
+            | Observable::K095 => None,
+            Observable::P0 => Some(FitSlot::Rate(0)),
+            Observable::P1 => Some(FitSlot::Rate(1)),
+            Observable::Tau1 => Some(FitSlot::Rate(2)),
+            Observable::P2 => Some(FitSlot::Rate(3)),
+            Observable::Tau2 => Some(FitSlot::Rate(4)),
+            Observable::Beta => Some(FitSlot::Campaign(0)),
+            Observable::Alpha => Some(FitSlot::Campaign(1)),
+            Observable::Kv => Some(FitSlot::Campaign(2)),
+            Observable::AsymptoteA => Some(FitSlot::Campaign(3)),
+            Observable::AsymptoteB => Some(FitSlot::Campaign(4)),
+        }
     }
 
     pub fn unit(self) -> &'static str {
         match self {
             Observable::DropPct => "%",
-            Observable::K095 => "",
+            Observable::K095
+            | Observable::Beta
+            | Observable::Alpha
+            | Observable::AsymptoteA
+            | Observable::AsymptoteB => "",
             Observable::Tau1 | Observable::Tau2 => "ns",
-            _ => "MPa",
+            Observable::Kv => "MPa s^α",
+            Observable::P080
+            | Observable::P085
+            | Observable::P090
+            | Observable::P095
+            | Observable::PRelaxed
+            | Observable::P0
+            | Observable::P1
+            | Observable::P2 => "MPa",
         }
     }
 
@@ -144,21 +243,52 @@ impl Observable {
             Observable::PRelaxed => "pressure at the end of the relaxation",
             Observable::DropPct => "relaxation drop, % of the pressure at the end of compression",
             Observable::K095 => "coordination number at ρ = 0.95",
+            Observable::P0 => "relaxed pressure p₀ of the ensemble's relaxation fit (eq. 4)",
+            Observable::P1 => "rapid stage's amplitude p₁ of the two-exponential fit",
             Observable::Tau1 => "rapid relaxation time τ₁ of the two-exponential fit",
+            Observable::P2 => "slow stage's amplitude p₂ of the two-exponential fit",
             Observable::Tau2 => "slow relaxation time τ₂ of the two-exponential fit",
+            Observable::Beta => "exponent β of Δp ∝ (ρ − ρ₀)^β over all rates (eq. 9)",
+            Observable::Alpha => "exponent α of the rate law c_v = c₀ + k_v v^α (eq. 9)",
+            Observable::Kv => "coefficient k_v of the rate law c_v = c₀ + k_v v^α (eq. 9)",
+            Observable::AsymptoteA => "a of the asymptote's k_av(ρ) = a + bρ²",
+            Observable::AsymptoteB => "b of the asymptote's k_av(ρ) = a + bρ²",
         }
     }
 
-    /// The default tolerance δ of `sweep compare`: 5 % of the reference for
-    /// pressures, 2 % for the coordination number, 2 percentage points for
-    /// the drop (a relative tolerance on a drop near zero means nothing),
-    /// 25 % for the relaxation times (which a 30 ns window resolves poorly).
+    /// The default tolerance δ of `sweep compare`:
+    /// - 5 % of the reference for pressures, the relaxed p₀ included;
+    /// - 2 % for the coordination number;
+    /// - 2 percentage points for the drop (a relative tolerance on a drop
+    ///   near zero means nothing);
+    /// - 25 % for the relaxation times and for the two stages' amplitudes,
+    ///   which the fit determines together with them (a 30 ns window
+    ///   resolves them poorly);
+    /// - 10 % for the exponents β and α and for the asymptote's a and b;
+    /// - 25 % for k_v, whose value moves with α (k_v v^α is what the data
+    ///   fix: k_v = K / v_ref^α, so a change of α by 0.01 moves k_v by
+    ///   ln(v_ref) %, 11 % at the study's reference rate of 6.8e4 1/s).
+    ///
+    /// `--tolerance NAME=VALUE` and the spec's `compare.tolerances` set any of them.
     pub fn default_tolerance(self) -> Tolerance {
         match self {
             Observable::DropPct => Tolerance::Absolute(2.0),
             Observable::K095 => Tolerance::Relative(0.02),
-            Observable::Tau1 | Observable::Tau2 => Tolerance::Relative(0.25),
-            _ => Tolerance::Relative(0.05),
+            Observable::Tau1
+            | Observable::Tau2
+            | Observable::P1
+            | Observable::P2
+            | Observable::Kv => Tolerance::Relative(0.25),
+            Observable::Beta
+            | Observable::Alpha
+            | Observable::AsymptoteA
+            | Observable::AsymptoteB => Tolerance::Relative(0.10),
+            Observable::P080
+            | Observable::P085
+            | Observable::P090
+            | Observable::P095
+            | Observable::PRelaxed
+            | Observable::P0 => Tolerance::Relative(0.05),
         }
     }
 
@@ -178,7 +308,16 @@ impl Observable {
                 (pc != 0.0).then(|| 100.0 * (pc - pr) / pc)
             }
             Observable::K095 => at_density(&job.compression, 0.95, |s| s.2),
-            Observable::Tau1 | Observable::Tau2 => None,
+            Observable::P0
+            | Observable::P1
+            | Observable::Tau1
+            | Observable::P2
+            | Observable::Tau2
+            | Observable::Beta
+            | Observable::Alpha
+            | Observable::Kv
+            | Observable::AsymptoteA
+            | Observable::AsymptoteB => None,
         }
     }
 }

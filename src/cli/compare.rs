@@ -67,6 +67,7 @@ fn parse_tolerance(text: &str) -> anyhow::Result<(Vec<Observable>, f64)> {
             Observable::P090,
             Observable::P095,
             Observable::PRelaxed,
+            Observable::P0,
         ]
     } else {
         vec![Observable::parse(name).ok_or_else(|| {
@@ -113,9 +114,7 @@ pub fn run(args: &CompareArgs) -> anyhow::Result<()> {
         .map(|(v, data)| VariantData {
             label: v.label.clone(),
             data: data.clone(),
-            relaxation_times: analysis::compare::significant_relaxation_times(&analysis::analyze(
-                data, &options,
-            )),
+            fits: analysis::compare::EnsembleFits::of(&analysis::analyze(data, &options)),
         })
         .collect();
     let spec_defaults = &stored.spec.compare;
@@ -220,14 +219,14 @@ fn add_notes(report: &mut CompareReport, empty: &[(String, String)], inputs: &[V
                 .rates
                 .iter()
                 .filter(|r| !r.jobs.is_empty())
-                .filter(|r| !v.relaxation_times.iter().any(|(n, _)| *n == r.name))
+                .filter(|r| !v.fits.has_stages(&r.name))
                 .map(|r| format!("{} {}", variant_name(&v.label), r.name))
                 .collect::<Vec<_>>()
         })
         .collect();
     if !without_times.is_empty() {
         report.notes.push(format!(
-            "τ₁, τ₂ not compared where a relaxation has no two-exponential fit with both amplitudes above twice their error: {}",
+            "p₁, τ₁, p₂, τ₂ not compared where a relaxation has no two-exponential fit with both amplitudes above twice their error: {}",
             without_times.join(", ")
         ));
     }
@@ -270,7 +269,14 @@ pub fn render(r: &CompareReport) -> String {
         }
     }
     for rate in rates {
-        let _ = writeln!(o, "\nrate {rate}");
+        if rate == analysis::compare::ALL_RATES {
+            let _ = writeln!(
+                o,
+                "\nover all rates (the rate law, eq. 9, and the asymptote)"
+            );
+        } else {
+            let _ = writeln!(o, "\nrate {rate}");
+        }
         let _ = writeln!(
             o,
             "{:<width$} {:<10} {:>20} {:>20} {:>1} {:>22} {:>8} {:>24} {:>14} {:<10} {:>6}",
@@ -306,7 +312,7 @@ fn render_header(o: &mut String, r: &CompareReport) {
     let _ = writeln!(
         o,
         "difference = variant − reference ± its standard error: paired over common seeds where both variants \
-         start from the same initial structures (test P), else Welch (W); bootstrap over seeds for τ (B). \
+         start from the same initial structures (test P), else Welch (W); bootstrap over seeds for the fits' parameters (B). \
          equivalent: the 90% CI lies inside ±δ; different: p < 0.05 after Holm–Bonferroni over {} comparisons; \
          otherwise undecided, with the seeds per side that would decide it; r: correlation of the per-seed values",
         r.tests

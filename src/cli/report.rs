@@ -289,7 +289,7 @@ fn compute_comparison(
             analysis_of(variants, label).map(|(data, report)| VariantData {
                 label: label.clone(),
                 data: data.clone(),
-                relaxation_times: compare::significant_relaxation_times(report),
+                fits: compare::EnsembleFits::of(report),
             })
         })
         .collect();

@@ -415,8 +415,16 @@ pub fn pareto(
         Observable::PRelaxed => "pareto_p_relaxed",
         Observable::DropPct => "pareto_drop_pct",
         Observable::K095 => "pareto_k_0.95",
+        Observable::P0 => "pareto_p0_mpa",
+        Observable::P1 => "pareto_p1_mpa",
         Observable::Tau1 => "pareto_tau1_ns",
+        Observable::P2 => "pareto_p2_mpa",
         Observable::Tau2 => "pareto_tau2_ns",
+        Observable::Beta => "pareto_beta",
+        Observable::Alpha => "pareto_alpha",
+        Observable::Kv => "pareto_k_v",
+        Observable::AsymptoteA => "pareto_asymptote_a",
+        Observable::AsymptoteB => "pareto_asymptote_b",
     };
     write_guarded(out_dir, name, format, PlotOptions::default().size, || {
         pareto::figure(report, observable)

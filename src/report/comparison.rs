@@ -9,7 +9,8 @@ use crate::analysis::compare::Verdict;
 /// How to read the tables, as `sweep compare` states it.
 const READING: &str = "difference = variant − reference ± its standard error: paired over common seeds where \
     both variants start from the same initial structures (test paired), else Welch's unpaired test (welch); \
-    the fits' bootstrap over seeds for τ (bootstrap). equivalent: the 90 % confidence interval lies inside ±δ \
+    the fits' bootstrap over seeds for the ensemble observables (bootstrap): eq. 4's p₀, p₁, τ₁, p₂, τ₂ per \
+    rate, and over all rates (rate \"all\") eq. 9's β, α, k_v and the asymptote's a, b. equivalent: the 90 % confidence interval lies inside ±δ \
     (two one-sided tests); different: p < 0.05 after Holm–Bonferroni over every comparison of the report; \
     otherwise undecided, with the seeds per side that would decide it.";
 

@@ -509,3 +509,115 @@ fn chromium_renders_a_screenshot_that_is_not_blank_and_a_pdf_with_every_title() 
         assert!(text.contains(title), "the PDF lacks {title:?}");
     }
 }
+
+/// The ensemble observables of `sweep compare` (eq. 4's p₀ … τ₂ per rate;
+/// eq. 9's β, α, k_v and the asymptote's a, b over all rates, as rate
+/// "all") are each variant's own fits: the stored comparison's two means
+/// are the values of the two variants' stored analyses (the same options
+/// and bootstrap seed), and the difference's SE is √(SE_r² + SE_v²) of
+/// their bootstrap errors.
+#[test]
+fn ensemble_observables_are_compared_from_each_variants_fits() {
+    let c = campaign();
+    let report = |variant: &str| -> serde_json::Value {
+        let conn = Connection::open(&c.db).unwrap();
+        let json: String = conn
+            .query_row(
+                "SELECT report_json FROM analysis_reports WHERE variant = ?1",
+                [variant],
+                |r| r.get(0),
+            )
+            .unwrap();
+        serde_json::from_str(&json).unwrap()
+    };
+    let (base, skin) = (report("base"), report("skin_d=0.1"));
+    // (value, SE) of an observable in one analysis: the bootstrap's SE.
+    let value = |r: &serde_json::Value, rate: &str, o: &str| -> (f64, f64) {
+        let f = |v: &serde_json::Value| v.as_f64().unwrap();
+        match o {
+            "p0_mpa" => {
+                let fit = r["relaxation_fits"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|x| x["rate"] == rate)
+                    .unwrap();
+                (f(&fit["fit"]["p0"]), f(&fit["bootstrap_err"][0]))
+            }
+            "beta" => (
+                f(&r["rate_law"]["stage1"]["beta"]),
+                f(&r["rate_law"]["beta_bootstrap_err"]),
+            ),
+            "k_v" => (
+                f(&r["rate_law"]["k_v"]),
+                f(&r["rate_law"]["k_v_bootstrap_err"]),
+            ),
+            "asymptote_a" => (f(&r["asymptote"]["a"]), f(&r["asymptote_bootstrap_err"][0])),
+            "asymptote_b" => (f(&r["asymptote"]["b"]), f(&r["asymptote_bootstrap_err"][1])),
+            _ => unreachable!("{o}"),
+        }
+    };
+    let conn = Connection::open(&c.db).unwrap();
+    let rows: Vec<(String, String, f64, f64, f64, f64, f64)> = conn
+        .prepare(
+            "SELECT rate, observable, reference_mean, reference_sem, variant_mean, variant_sem, difference_se
+             FROM comparisons WHERE variant = 'skin_d=0.1'
+             AND observable IN ('p0_mpa', 'beta', 'k_v', 'asymptote_a', 'asymptote_b')",
+        )
+        .unwrap()
+        .query_map([], |r| {
+            Ok((
+                r.get(0)?,
+                r.get(1)?,
+                r.get(2)?,
+                r.get(3)?,
+                r.get(4)?,
+                r.get(5)?,
+                r.get(6)?,
+            ))
+        })
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
+    let mut seen: Vec<String> = rows.iter().map(|r| format!("{} {}", r.0, r.1)).collect();
+    seen.sort();
+    let mut expected: Vec<String> = ["s1", "s2", "s3", "s4"]
+        .iter()
+        .map(|r| format!("{r} p0_mpa"))
+        .chain(
+            ["asymptote_a", "asymptote_b", "beta", "k_v"]
+                .iter()
+                .map(|o| format!("all {o}")),
+        )
+        .collect();
+    expected.sort();
+    assert_eq!(seen, expected);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs());
+    for (rate, o, rm, rs, vm, vs, se) in rows {
+        let (bm, bs) = value(&base, &rate, &o);
+        let (sm, ss) = value(&skin, &rate, &o);
+        assert!(
+            close(rm, bm) && close(rs, bs),
+            "{rate} {o}: reference {rm} ± {rs}, analysis {bm} ± {bs}"
+        );
+        assert!(
+            close(vm, sm) && close(vs, ss),
+            "{rate} {o}: variant {vm} ± {vs}, analysis {sm} ± {ss}"
+        );
+        assert!(close(se, (rs * rs + vs * vs).sqrt()), "{rate} {o}: SE {se}");
+    }
+    // The table of `sweep compare` names the fits over all rates.
+    let (text, _) = succeeds(&[
+        "compare",
+        "--db",
+        c.db.to_str().unwrap(),
+        "--bootstrap",
+        "20",
+        "--out",
+        c.page.parent().unwrap().join("figures").to_str().unwrap(),
+    ]);
+    assert!(
+        text.contains("over all rates (the rate law, eq. 9, and the asymptote)"),
+        "{text}"
+    );
+}
