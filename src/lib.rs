@@ -15,6 +15,7 @@ pub mod snapshot;
 pub mod store;
 pub mod structure_io;
 pub mod sweep;
+pub mod uncertainty;
 
 /// The message of a caught panic (`catch_unwind`'s payload).
 pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {

@@ -10,6 +10,7 @@ use crate::analysis::{self, AnalysisOptions, AnalysisReport};
 use crate::store::analysis::StoredCampaign;
 use crate::store::Store;
 use crate::sweep::Variant;
+use crate::uncertainty::{pm, Medium::Plain};
 
 /// Output of `analyze` and `compare`: a table for people, JSON for programs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -240,28 +241,6 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn pm(v: f64, e: f64, boot: f64) -> String {
-    let digits = |x: f64| {
-        if !x.is_finite() || x == 0.0 {
-            3
-        } else {
-            (2 - x.abs().log10().floor() as i32).clamp(0, 8) as usize
-        }
-    };
-    if !v.is_finite() {
-        return "-".into();
-    }
-    let d = digits(if e.is_finite() && e > 0.0 { e } else { v });
-    let mut s = format!("{v:.d$}");
-    if e.is_finite() {
-        s.push_str(&format!(" ± {e:.d$}"));
-    }
-    if boot.is_finite() {
-        s.push_str(&format!(" [{boot:.d$}]"));
-    }
-    s
-}
-
 /// "AICc = 12.34", or "AIC = 5.67 (AICc undefined)".
 fn criterion_value(g: &analysis::ratelaw::Goodness) -> String {
     if g.aicc.is_finite() {
@@ -336,11 +315,11 @@ fn render_relaxation(o: &mut String, r: &AnalysisReport) {
             "{:<6} {:<9} {:>26} {:>26} {:>26} {:>26} {:>26} {:>8.3}",
             f.rate,
             model,
-            pm(x.p0, x.p0_err, b[0]),
-            pm(x.p1, x.p1_err, b[1]),
-            pm(x.tau1_ns, x.tau1_err, b[2]),
-            pm(x.p2, x.p2_err, b[3]),
-            pm(x.tau2_ns, x.tau2_err, b[4]),
+            pm(x.p0, x.p0_err, b[0], Plain),
+            pm(x.p1, x.p1_err, b[1], Plain),
+            pm(x.tau1_ns, x.tau1_err, b[2], Plain),
+            pm(x.p2, x.p2_err, b[3], Plain),
+            pm(x.tau2_ns, x.tau2_err, b[4], Plain),
             x.reduced_chi2
         );
         if !x.note.is_empty() {
@@ -359,7 +338,12 @@ fn render_rate_law(o: &mut String, l: &analysis::RateLaw) {
     let _ = writeln!(
         o,
         "  β = {}   (χ² = {:.3e}, {} dof)",
-        pm(l.stage1.beta, l.stage1.beta_err, l.beta_bootstrap_err),
+        pm(
+            l.stage1.beta,
+            l.stage1.beta_err,
+            l.beta_bootstrap_err,
+            Plain
+        ),
         l.stage1.chi2,
         l.stage1.dof
     );
@@ -370,14 +354,14 @@ fn render_rate_law(o: &mut String, l: &analysis::RateLaw) {
             "  {:<6} {:>12.3e} {:>30}",
             c.rate,
             c.strain_rate_per_s,
-            pm(c.c_mpa, c.c_err, c.c_bootstrap_err)
+            pm(c.c_mpa, c.c_err, c.c_bootstrap_err, Plain)
         );
     }
     let law = &l.law;
     let _ = writeln!(
         o,
         "  c_v = c₀ + k_v v^α: α = {}{}, profile 1σ [{:.4}, {:.4}]",
-        pm(law.alpha, law.alpha_err, l.alpha_bootstrap_err),
+        pm(law.alpha, law.alpha_err, l.alpha_bootstrap_err, Plain),
         if law.alpha_fixed {
             " (fixed)"
         } else if law.alpha_at_bound {
@@ -390,17 +374,16 @@ fn render_rate_law(o: &mut String, l: &analysis::RateLaw) {
     );
     let _ = writeln!(
         o,
-        "  k_v = {:.4e} ± {:.2e} MPa s^α, c₀ = −k_v v_ref^α = {}",
-        l.k_v,
-        l.k_v_err,
-        pm(l.c0_mpa, l.c0_err, f64::NAN)
+        "  k_v = {} MPa s^α, c₀ = −k_v v_ref^α = {}",
+        pm(l.k_v, l.k_v_err, f64::NAN, Plain),
+        pm(l.c0_mpa, l.c0_err, f64::NAN, Plain)
     );
     let _ = writeln!(
         o,
         "  power law: χ² = {:.4e}, {}; logarithmic c_v = K ln(v/v_ref): K = {}, χ² = {:.4e}, {}; preferred: {} (by {})",
         law.goodness.chi2,
         criterion_value(&law.goodness),
-        pm(law.log_k, law.log_k_err, f64::NAN),
+        pm(law.log_k, law.log_k_err, f64::NAN, Plain),
         law.log_goodness.chi2,
         criterion_value(&law.log_goodness),
         l.preferred,
@@ -419,7 +402,7 @@ fn render_rate_law(o: &mut String, l: &analysis::RateLaw) {
             d.density,
             d.rate,
             d.strain_rate_per_s,
-            pm(d.data_mpa, d.data_err, f64::NAN),
+            pm(d.data_mpa, d.data_err, f64::NAN, Plain),
             d.model_mpa
         );
     }
@@ -438,8 +421,8 @@ fn render_asymptote(o: &mut String, r: &AnalysisReport) {
                 "\nHigh-density asymptote: k_av(ρ) = a + bρ² over [{:.3}, {:.3}]: a = {}, b = {}",
                 a.window[0],
                 a.window[1],
-                pm(a.a, a.a_err, ab),
-                pm(a.b, a.b_err, bb)
+                pm(a.a, a.a_err, ab, Plain),
+                pm(a.b, a.b_err, bb, Plain)
             );
             let _ = writeln!(o, "  at the highest pressure of each rate (ρ_a: the asymptote's density at that pressure; p_a: its pressure at ρ_sim)");
             let _ = writeln!(

@@ -13,6 +13,7 @@ use crate::analysis::observables::Observable;
 use crate::analysis::{self, AnalysisOptions};
 use crate::plot;
 use crate::sweep::spec::tolerance_of;
+use crate::uncertainty::{number, pm, Medium::Plain};
 
 #[derive(Debug, Args)]
 pub struct CompareArgs {
@@ -233,24 +234,6 @@ fn add_notes(report: &mut CompareReport, empty: &[(String, String)], inputs: &[V
     }
 }
 
-/// A number with the digits its uncertainty warrants.
-fn num(v: f64, scale: f64) -> String {
-    if !v.is_finite() {
-        return "-".into();
-    }
-    let s = if scale.is_finite() && scale > 0.0 {
-        scale
-    } else {
-        v.abs()
-    };
-    let d = if s > 0.0 {
-        (1 - s.log10().floor() as i32).clamp(0, 6) as usize
-    } else {
-        2
-    };
-    format!("{v:.d$}")
-}
-
 /// The report as tables: one per rate, then the costs.
 pub fn render(r: &CompareReport) -> String {
     let mut o = String::new();
@@ -333,15 +316,13 @@ fn render_comparison(o: &mut String, c: &Comparison, width: usize) {
         c.variant,
         c.observable.name(),
         format!(
-            "{} ± {} ({})",
-            num(c.reference.mean, c.reference.sem),
-            num(c.reference.sem, c.reference.sem),
+            "{} ({})",
+            pm(c.reference.mean, c.reference.sem, f64::NAN, Plain),
             c.reference.n
         ),
         format!(
-            "{} ± {} ({})",
-            num(c.value.mean, c.value.sem),
-            num(c.value.sem, c.value.sem),
+            "{} ({})",
+            pm(c.value.mean, c.value.sem, f64::NAN, Plain),
             c.value.n
         ),
         match c.test.as_str() {
@@ -349,7 +330,7 @@ fn render_comparison(o: &mut String, c: &Comparison, width: usize) {
             "welch" => "W",
             _ => "B",
         },
-        format!("{} ± {} {unit}", num(c.difference, e), num(e, e)),
+        format!("{} {unit}", pm(c.difference, e, f64::NAN, Plain)),
         if c.tolerance_rule.ends_with("points") {
             // An absolute tolerance: a percentage of a percentage
             // says nothing.
@@ -357,14 +338,23 @@ fn render_comparison(o: &mut String, c: &Comparison, width: usize) {
         } else {
             format!(
                 "{}%",
-                num(
+                number(
                     100.0 * c.relative_difference,
                     100.0 * e / c.reference.mean.abs(),
+                    Plain,
                 )
             )
         },
-        format!("[{}, {}]", num(c.ci90[0], e), num(c.ci90[1], e)),
-        format!("±{} ({})", num(c.tolerance, c.tolerance), c.tolerance_rule),
+        format!(
+            "[{}, {}]",
+            number(c.ci90[0], e, Plain),
+            number(c.ci90[1], e, Plain)
+        ),
+        format!(
+            "±{} ({})",
+            number(c.tolerance, c.tolerance, Plain),
+            c.tolerance_rule
+        ),
         verdict,
         c.paired_r.map_or("-".into(), |x| format!("{x:.2}"))
     );
@@ -388,11 +378,7 @@ fn render_costs(o: &mut String, r: &CompareReport, width: usize) {
             c.variant,
             c.rate,
             c.jobs,
-            format!(
-                "{} ± {}",
-                num(c.cpu_seconds_per_job, c.cpu_seconds_sem),
-                num(c.cpu_seconds_sem, c.cpu_seconds_sem)
-            ),
+            pm(c.cpu_seconds_per_job, c.cpu_seconds_sem, f64::NAN, Plain),
             c.wall_seconds_per_job,
             c.ns_per_particle_step,
             c.speedup

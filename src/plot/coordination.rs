@@ -4,7 +4,8 @@
 use plotters::style::{Color, RGBColor, BLACK};
 
 use super::render::{Axis, Figure, Layer, Panel, Stroke};
-use super::{grid, with_bootstrap, Context};
+use super::{grid, Context};
+use crate::uncertainty::{pm, Medium::Typeset};
 
 pub(crate) fn figure(ctx: &Context) -> Figure {
     let r = ctx.report;
@@ -47,8 +48,8 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
                 Stroke::solid(BLACK, 3),
                 Some(format!(
                     "fit k_av = a + bρ²: a = {}, b = {}",
-                    with_bootstrap(a.a, a.a_err, ab),
-                    with_bootstrap(a.b, a.b_err, bb)
+                    pm(a.a, a.a_err, ab, Typeset),
+                    pm(a.b, a.b_err, bb, Typeset)
                 )),
             ));
             let outside = grid(rho0, a.window[0], 60, false);

@@ -4,9 +4,10 @@
 use plotters::style::{Color, RGBColor, BLACK};
 
 use super::render::{Axis, Figure, Layer, Panel, Stroke};
-use super::{grid, pm, with_bootstrap, Context};
+use super::{grid, Context};
 use crate::analysis::ensemble::EnsembleCurve;
 use crate::analysis::RateLaw;
+use crate::uncertainty::{pm, Medium::Typeset};
 
 /// Figure 3: Δp of every rate against the reference, with the fits.
 pub(crate) fn figure(ctx: &Context) -> Figure {
@@ -72,14 +73,16 @@ fn title(
 ) -> String {
     let campaign = &ctx.report.campaign;
     match (reference, law) {
-        (Some(rc), Some(l)) => format!(
+        (Some(rc), Some(l)) => {
+            format!(
             "Δp(ρ) = p(ρ, v) − p(ρ, {}) = c_v(ρ−ρ₀)^β over [{:.3}, {:.3}], β = {} — campaign {}",
             rc.rate,
             window[0],
             window[1],
-            with_bootstrap(l.stage1.beta, l.stage1.beta_err, l.beta_bootstrap_err),
+            pm(l.stage1.beta, l.stage1.beta_err, l.beta_bootstrap_err, Typeset),
             campaign
-        ),
+        )
+        }
         (Some(rc), None) => format!(
             "Δp(ρ) = p(ρ, v) − p(ρ, {}) — campaign {}",
             rc.rate, campaign
@@ -151,7 +154,7 @@ fn rate_difference(
             key = format!(
                 "{}, fit c_v = {} MPa",
                 ctx.rate_label(&c.rate),
-                with_bootstrap(coef.c_mpa, coef.c_err, coef.c_bootstrap_err)
+                pm(coef.c_mpa, coef.c_err, coef.c_bootstrap_err, Typeset)
             );
         }
     }
@@ -174,7 +177,7 @@ fn quasi_static_line(panel: &mut Panel, l: &RateLaw, rho0: f64, dense: &[f64]) {
         Stroke::dashed(BLACK, 3),
         Some(format!(
             "quasi-static p_stat − p_ref = c₀(ρ−ρ₀)^β, c₀ = {} MPa",
-            pm(l.c0_mpa, l.c0_err)
+            pm(l.c0_mpa, l.c0_err, f64::NAN, Typeset)
         )),
     ));
 }

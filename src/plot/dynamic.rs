@@ -4,8 +4,9 @@
 use plotters::style::{Color, RGBColor, BLACK};
 
 use super::render::{sci, Axis, Figure, Layer, Panel, Stroke};
-use super::{grid, with_bootstrap, Context};
+use super::{grid, Context};
 use crate::analysis::{AnalysisReport, DynamicPressure, RateLaw, DYNAMIC_DENSITIES};
+use crate::uncertainty::{pm, Medium::Typeset};
 
 /// One colour per density, light to dark.
 const DENSITY_COLORS: [RGBColor; 4] = [
@@ -57,7 +58,7 @@ pub(crate) fn figure(ctx: &Context) -> Figure {
         Some(l) if !l.dynamic.is_empty() => {
             title = format!(
                 "p − p_stat = k_v v^α (ρ−ρ₀)^β against strain rate: α = {}{} — campaign {}",
-                with_bootstrap(l.law.alpha, l.law.alpha_err, l.alpha_bootstrap_err),
+                pm(l.law.alpha, l.law.alpha_err, l.alpha_bootstrap_err, Typeset),
                 if l.law.alpha_fixed { " (fixed)" } else { "" },
                 r.campaign
             );

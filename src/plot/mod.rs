@@ -276,40 +276,6 @@ pub(crate) fn grid(a: f64, b: f64, n: usize, log: bool) -> Vec<f64> {
         .collect()
 }
 
-/// A value with its error, to about two significant digits of the error.
-pub(crate) fn pm(v: f64, e: f64) -> String {
-    if !v.is_finite() {
-        return "–".into();
-    }
-    let scale = if e.is_finite() && e > 0.0 { e } else { v.abs() };
-    let d = if scale > 0.0 {
-        (1 - scale.log10().floor() as i32).clamp(0, 6) as usize
-    } else {
-        2
-    };
-    if e.is_finite() && e > 0.0 {
-        format!("{v:.d$} ± {e:.d$}")
-    } else {
-        format!("{v:.d$}")
-    }
-}
-
-/// "v ± fit error [bootstrap error]", as `sweep analyze` prints it.
-pub(crate) fn with_bootstrap(v: f64, e: f64, boot: f64) -> String {
-    let s = pm(v, e);
-    if boot.is_finite() && v.is_finite() {
-        let scale = if e.is_finite() && e > 0.0 { e } else { v.abs() };
-        let d = if scale > 0.0 {
-            (1 - scale.log10().floor() as i32).clamp(0, 6) as usize
-        } else {
-            2
-        };
-        format!("{s} [{boot:.d$}]")
-    } else {
-        s
-    }
-}
-
 fn write_figure(
     path: &Path,
     format: Format,

@@ -2,11 +2,12 @@
 //! with the log-law comparison, asymptote), with the uncertainty convention
 //! and where each analysis comes from.
 
-use super::format::{num, pm};
+use super::format::num;
 use super::html::{Cell, Html};
 use super::{variant_name, Applies, Page, SECTIONS};
 use crate::analysis::relaxation::RelaxationModel;
 use crate::analysis::{AnalysisReport, RateLaw};
+use crate::uncertainty::{pm, Medium::Typeset};
 
 /// The convention, as `sweep analyze` and docs/analysis.md state it.
 pub const CONVENTION: &str = "Uncertainties are 1σ, written value ± fit [bootstrap]: the fit's own \
@@ -78,7 +79,7 @@ fn relaxation(h: &mut Html, r: &AnalysisReport) {
                 RelaxationModel::OneExponential => "one exponential",
                 RelaxationModel::Constant => "constant",
             };
-            let cell = |v: f64, e: f64, boot: f64| Cell::number(pm(v, e, boot), v);
+            let cell = |v: f64, e: f64, boot: f64| Cell::number(pm(v, e, boot, Typeset), v);
             vec![
                 Cell::text(&f.rate),
                 Cell::text(model),
@@ -112,14 +113,19 @@ fn rate_law(h: &mut Html, l: &RateLaw) {
         vec![
             Cell::text("β"),
             Cell::number(
-                pm(l.stage1.beta, l.stage1.beta_err, l.beta_bootstrap_err),
+                pm(
+                    l.stage1.beta,
+                    l.stage1.beta_err,
+                    l.beta_bootstrap_err,
+                    Typeset,
+                ),
                 l.stage1.beta,
             ),
         ],
         vec![
             Cell::text(format!("α{alpha_note}")),
             Cell::number(
-                pm(law.alpha, law.alpha_err, l.alpha_bootstrap_err),
+                pm(law.alpha, law.alpha_err, l.alpha_bootstrap_err, Typeset),
                 law.alpha,
             ),
         ],
@@ -133,11 +139,11 @@ fn rate_law(h: &mut Html, l: &RateLaw) {
         ],
         vec![
             Cell::text("k_v (MPa s^α)"),
-            Cell::number(pm(l.k_v, l.k_v_err, f64::NAN), l.k_v),
+            Cell::number(pm(l.k_v, l.k_v_err, f64::NAN, Typeset), l.k_v),
         ],
         vec![
             Cell::text("c₀ = −k_v v_ref^α (MPa)"),
-            Cell::number(pm(l.c0_mpa, l.c0_err, f64::NAN), l.c0_mpa),
+            Cell::number(pm(l.c0_mpa, l.c0_err, f64::NAN, Typeset), l.c0_mpa),
         ],
         vec![
             Cell::text("stage 1 χ² (dof)"),
@@ -166,7 +172,7 @@ fn coefficients(h: &mut Html, l: &RateLaw) {
             vec![
                 Cell::text(&c.rate),
                 Cell::number(format!("{:.3e}", c.strain_rate_per_s), c.strain_rate_per_s),
-                Cell::number(pm(c.c_mpa, c.c_err, c.c_bootstrap_err), c.c_mpa),
+                Cell::number(pm(c.c_mpa, c.c_err, c.c_bootstrap_err, Typeset), c.c_mpa),
             ]
         })
         .collect();
@@ -204,7 +210,7 @@ fn log_law(h: &mut Html, l: &RateLaw) {
             Cell::text("logarithmic c_v = K ln(v/v_ref)"),
             Cell::number(num(law.log_goodness.chi2), law.log_goodness.chi2),
             goodness(&law.log_goodness),
-            Cell::number(pm(law.log_k, law.log_k_err, f64::NAN), law.log_k),
+            Cell::number(pm(law.log_k, law.log_k_err, f64::NAN, Typeset), law.log_k),
         ],
     ];
     h.table(
@@ -230,7 +236,7 @@ fn dynamic(h: &mut Html, l: &RateLaw) {
                 Cell::number(format!("{:.3}", d.density), d.density),
                 Cell::text(&d.rate),
                 Cell::number(format!("{:.3e}", d.strain_rate_per_s), d.strain_rate_per_s),
-                Cell::number(pm(d.data_mpa, d.data_err, f64::NAN), d.data_mpa),
+                Cell::number(pm(d.data_mpa, d.data_err, f64::NAN, Typeset), d.data_mpa),
                 Cell::number(num(d.model_mpa), d.model_mpa),
             ]
         })
@@ -250,8 +256,14 @@ fn asymptote(h: &mut Html, r: &AnalysisReport) {
     };
     let [ab, bb] = r.asymptote_bootstrap_err;
     let rows = vec![
-        vec![Cell::text("a"), Cell::number(pm(a.a, a.a_err, ab), a.a)],
-        vec![Cell::text("b"), Cell::number(pm(a.b, a.b_err, bb), a.b)],
+        vec![
+            Cell::text("a"),
+            Cell::number(pm(a.a, a.a_err, ab, Typeset), a.a),
+        ],
+        vec![
+            Cell::text("b"),
+            Cell::number(pm(a.b, a.b_err, bb, Typeset), a.b),
+        ],
     ];
     h.table(
         "asymptote",

@@ -1,10 +1,11 @@
 //! Section 4: every variant against the reference (the tables of `sweep
 //! compare`) and the Pareto figure of cost against error.
 
-use super::format::{num, pm};
+use super::format::num;
 use super::html::{Cell, Html};
 use super::{variant_name, Applies, ComparisonPart, Page, SECTIONS};
 use crate::analysis::compare::Verdict;
+use crate::uncertainty::{pm, Medium::Typeset};
 
 /// How to read the tables, as `sweep compare` states it.
 const READING: &str = "difference = variant − reference ± its standard error: paired over common seeds where \
@@ -46,7 +47,7 @@ fn part(h: &mut Html, c: &ComparisonPart) {
                 Cell::number(
                     format!(
                         "{} ({})",
-                        pm(x.reference.mean, x.reference.sem, f64::NAN),
+                        pm(x.reference.mean, x.reference.sem, f64::NAN, Typeset),
                         x.reference.n
                     ),
                     x.reference.mean,
@@ -54,14 +55,18 @@ fn part(h: &mut Html, c: &ComparisonPart) {
                 Cell::number(
                     format!(
                         "{} ({})",
-                        pm(x.value.mean, x.value.sem, f64::NAN),
+                        pm(x.value.mean, x.value.sem, f64::NAN, Typeset),
                         x.value.n
                     ),
                     x.value.mean,
                 ),
                 Cell::text(&x.test),
                 Cell::number(
-                    format!("{} {}", pm(x.difference, e, f64::NAN), x.observable.unit()),
+                    format!(
+                        "{} {}",
+                        pm(x.difference, e, f64::NAN, Typeset),
+                        x.observable.unit()
+                    ),
                     x.difference,
                 ),
                 Cell::text(format!("[{}, {}]", num(x.ci90[0]), num(x.ci90[1]))),
@@ -102,7 +107,7 @@ fn costs(h: &mut Html, c: &ComparisonPart) {
                 Cell::text(&x.rate),
                 Cell::number(x.jobs.to_string(), x.jobs as f64),
                 Cell::number(
-                    pm(x.cpu_seconds_per_job, x.cpu_seconds_sem, f64::NAN),
+                    pm(x.cpu_seconds_per_job, x.cpu_seconds_sem, f64::NAN, Typeset),
                     x.cpu_seconds_per_job,
                 ),
                 Cell::number(num(x.wall_seconds_per_job), x.wall_seconds_per_job),

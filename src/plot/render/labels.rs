@@ -2,6 +2,7 @@
 //! with superscript exponents (`6.76·10⁸`) for titles and legends.
 
 use super::ticks::TICK_SLACK;
+use crate::uncertainty::superscript;
 
 /// A tick value this close to a whole decade (log10 units) is labelled as
 /// the power of ten alone.
@@ -9,21 +10,6 @@ const DECADE_TOLERANCE: f64 = 1e-6;
 /// Exponents (decimal) written out as plain decimals by [`sci`] rather than
 /// as powers of ten.
 const PLAIN_EXPONENTS: std::ops::RangeInclusive<i32> = -3..=3;
-
-/// The digits 0 to 9 as superscripts.
-const SUPERSCRIPTS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
-
-/// An integer as superscript characters.
-fn superscript(k: i32) -> String {
-    let mut s = String::new();
-    if k < 0 {
-        s.push('⁻');
-    }
-    for c in k.unsigned_abs().to_string().chars() {
-        s.push(SUPERSCRIPTS[c.to_digit(10).unwrap_or(0) as usize]);
-    }
-    s
-}
 
 /// A value in scientific notation with `sig` significant digits, e.g. 6.76·10⁸.
 pub(crate) fn sci(v: f64, sig: usize) -> String {
