@@ -616,7 +616,7 @@ fn failed_jobs_rule(
             };
             notes.insert(format!(
                 "{} {}: {failed} of {of} job(s) failed{books}: compared on its finished jobs only, and never called equivalent",
-                if label.is_empty() { "(no axes)" } else { label.as_str() },
+                super::data::variant_name(label),
                 c.rate
             ));
         }

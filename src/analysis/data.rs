@@ -7,6 +7,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::engine::params::ModelParams;
 
+/// How every output names a variant: its label (`dt_factor=0.02 bonds=false`,
+/// `base`), or "(no axes)" for the single variant of a spec without axes.
+pub fn variant_name(label: &str) -> String {
+    if label.is_empty() {
+        "(no axes)".into()
+    } else {
+        label.to_string()
+    }
+}
+
 /// What a finished job cost.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct JobCost {

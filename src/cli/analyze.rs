@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use crate::analysis::data::CampaignData;
+use crate::analysis::data::{variant_name, CampaignData};
 use crate::analysis::{self, AnalysisOptions, AnalysisReport};
 use crate::store::analysis::StoredCampaign;
 use crate::store::Store;
@@ -84,15 +84,6 @@ pub struct Selection {
     /// why: "every one of its 16 jobs failed", "none of its 8 jobs has
     /// finished yet").
     pub empty: Vec<(String, String)>,
-}
-
-/// "dt_factor=0.02", or "(no axes)" for the single variant of a spec without axes.
-pub fn variant_name(label: &str) -> String {
-    if label.is_empty() {
-        "(no axes)".into()
-    } else {
-        format!("{label:?}")
-    }
 }
 
 /// The campaign `campaign` (default: the latest) and its variant `variant`

@@ -7,8 +7,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use super::analyze::{select, variant_name, Format, Selection};
+use super::analyze::{select, Format, Selection};
 use crate::analysis::compare::{self, CompareReport, Comparison, VariantData, Verdict};
+use crate::analysis::data::variant_name;
 use crate::analysis::observables::Observable;
 use crate::analysis::{self, AnalysisOptions};
 use crate::plot;

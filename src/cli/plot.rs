@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
+use crate::analysis::data::variant_name;
 use crate::analysis::{self, AnalysisOptions, AnalysisReport};
 use crate::plot::{self, Format, PlotOptions};
 use crate::store::Store;
@@ -74,7 +75,8 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
                     .unwrap_or_else(|| c.variants[0].label.clone());
                 if c.variants.len() > 1 {
                     errln!(
-                        "drawing variant {reference:?}, the reference of {} variants (--variant draws another)",
+                        "drawing variant {}, the reference of {} variants (--variant draws another)",
+                        variant_name(&reference),
                         c.variants.len()
                     );
                 }

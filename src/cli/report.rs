@@ -9,7 +9,7 @@ use anyhow::Context as _;
 use clap::Args;
 
 use crate::analysis::compare::{self, VariantData};
-use crate::analysis::data::CampaignData;
+use crate::analysis::data::{variant_name, CampaignData};
 use crate::analysis::observables::Observable;
 use crate::analysis::{self, AnalysisOptions, AnalysisReport};
 use crate::engine::{JobParams, Simulation};
@@ -303,7 +303,7 @@ fn compute_comparison(
     let Some(index) = inputs.iter().position(|v| v.label == reference) else {
         return Err(format!(
             "No comparison: the reference variant {} has no finished job yet.",
-            report::variant_name(&reference)
+            variant_name(&reference)
         ));
     };
     let tolerance = |o: Observable| tolerance_of(&stored.spec.compare, o);
@@ -319,7 +319,7 @@ fn compute_comparison(
         if let Applies::No(why) = &a.analysis {
             r.notes.push(format!(
                 "variant {}: {why}: not compared",
-                report::variant_name(label)
+                variant_name(label)
             ));
         }
     }
@@ -348,8 +348,8 @@ fn figures(
     if label != reference {
         notes.push(format!(
             "figures: the reference variant {} has no finished job: figures drawn for variant {}",
-            report::variant_name(reference),
-            report::variant_name(&label)
+            variant_name(reference),
+            variant_name(&label)
         ));
     }
     let options = PlotOptions::default();
@@ -438,7 +438,7 @@ fn picture(store: &Store, db: &Path, s: &SnapshotRecordOf) -> anyhow::Result<Pic
         svg,
         caption: format!(
             "variant {}, rate {}, seed {}: snapshot {:?} at step {} ({}), density {:.3}, t = {:.3} ns",
-            report::variant_name(&s.variant),
+            variant_name(&s.variant),
             s.rate,
             s.seed,
             m.label,

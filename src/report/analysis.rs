@@ -4,7 +4,8 @@
 
 use super::format::num;
 use super::html::{Cell, Html};
-use super::{variant_name, Applies, Page, SECTIONS};
+use super::{Applies, Page, SECTIONS};
+use crate::analysis::data::variant_name;
 use crate::analysis::relaxation::RelaxationModel;
 use crate::analysis::{AnalysisReport, RateLaw};
 use crate::uncertainty::{pm, Medium::Typeset};

@@ -3,8 +3,9 @@
 
 use super::format::num;
 use super::html::{Cell, Html};
-use super::{variant_name, Applies, ComparisonPart, Page, SECTIONS};
+use super::{Applies, ComparisonPart, Page, SECTIONS};
 use crate::analysis::compare::Verdict;
+use crate::analysis::data::variant_name;
 use crate::uncertainty::{pm, Medium::Typeset};
 
 /// How to read the tables, as `sweep compare` states it.

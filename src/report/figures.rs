@@ -2,7 +2,8 @@
 //! the packings the campaign's jobs recorded.
 
 use super::html::Html;
-use super::{variant_name, Applies, Page, SECTIONS};
+use super::{Applies, Page, SECTIONS};
+use crate::analysis::data::variant_name;
 
 /// What each of `plot::FIGURES` shows (its caption).
 const CAPTIONS: [&str; 6] = [

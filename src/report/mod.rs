@@ -18,6 +18,7 @@ mod progress;
 mod provenance;
 
 use crate::analysis::compare::CompareReport;
+use crate::analysis::data::variant_name;
 use crate::analysis::AnalysisReport;
 use crate::store::report::{CampaignRecord, InvocationRecord};
 use crate::store::JobRow;
@@ -137,15 +138,6 @@ impl Page<'_> {
             .iter()
             .filter(|j| matches!(j.status, JobStatus::Pending | JobStatus::Running))
             .count()
-    }
-}
-
-/// "(no axes)" for the single variant of a spec without axes, else the label.
-pub fn variant_name(label: &str) -> String {
-    if label.is_empty() {
-        "(no axes)".into()
-    } else {
-        label.to_string()
     }
 }
 

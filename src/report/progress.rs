@@ -3,7 +3,8 @@
 
 use super::format::{duration, num};
 use super::html::{Cell, Html};
-use super::{variant_name, Page, SECTIONS};
+use super::{Page, SECTIONS};
+use crate::analysis::data::variant_name;
 use crate::store::JobRow;
 use crate::store::JobStatus;
 

@@ -184,7 +184,7 @@ fn extending_an_axis_runs_only_the_new_variant_and_counts_shared_jobs_once() {
     );
     let err = fails(&["analyze", "--db", db_arg, "--variant", "skin_d=0.3"]);
     assert!(
-        err.contains("no variant \"skin_d=0.3\"") && err.contains("\"skin_d=0.2\""),
+        err.contains("no variant \"skin_d=0.3\" (variants: skin_d=0.05, skin_d=0.1, skin_d=0.2)"),
         "{err}"
     );
 }
@@ -216,7 +216,7 @@ fn compare_finds_the_skin_equivalent_and_friction_different() {
         figures.to_str().unwrap(),
     ]);
     assert!(
-        text.contains("reference \"base\" (first value of every axis)"),
+        text.contains("reference base (first value of every axis)"),
         "{text}"
     );
     let verdict = |variant: &str| -> String {
