@@ -97,13 +97,7 @@ pub fn select(
 ) -> anyhow::Result<Selection> {
     let db = store.path();
     let Some((id, name)) = store.find_campaign(campaign)? else {
-        match campaign {
-            Some(c) => anyhow::bail!("{}", super::campaign_not_found(store, c)?),
-            None => anyhow::bail!(
-                "{}: no campaign yet (run `sweep run SPEC` first)",
-                db.display()
-            ),
-        }
+        anyhow::bail!("{}", super::campaign_not_found(store, campaign)?)
     };
     let stored = store.stored_campaign(id)?;
     let chosen: Vec<&Variant> = match variant {

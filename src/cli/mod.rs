@@ -239,8 +239,19 @@ pub fn resolve_db(db: &Option<PathBuf>) -> anyhow::Result<PathBuf> {
 }
 
 /// The pool size: `--jobs N`, or the available cores.
-/// The one message for a `--campaign` that names no campaign of `store`.
-pub fn campaign_not_found(store: &crate::store::Store, name: &str) -> anyhow::Result<String> {
+/// The one message for a campaign that `store` does not hold: the one a
+/// `--campaign NAME` names (with the names it holds), or, without a name,
+/// any campaign at all.
+pub fn campaign_not_found(
+    store: &crate::store::Store,
+    name: Option<&str>,
+) -> anyhow::Result<String> {
+    let Some(name) = name else {
+        return Ok(format!(
+            "{}: no campaign yet (run `sweep run SPEC` first)",
+            store.path().display()
+        ));
+    };
     let names = store.campaign_names()?;
     Ok(format!(
         "{}: --campaign: no campaign named {name:?} (campaigns: {})",

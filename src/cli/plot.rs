@@ -62,9 +62,10 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
             None => {
                 // The reference variant: the spec's, else the first.
                 let Some((id, _)) = store.find_campaign(args.campaign.as_deref())? else {
-                    // select() says what is missing.
-                    super::analyze::select(&store, args.campaign.as_deref(), None, "plot")?;
-                    unreachable!("select fails without a campaign")
+                    anyhow::bail!(
+                        "{}",
+                        super::campaign_not_found(&store, args.campaign.as_deref())?
+                    )
                 };
                 let c = store.stored_campaign(id)?;
                 let reference = c

@@ -46,22 +46,10 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
     let db = super::resolve_db(&args.db)?;
     let store = Store::open_read_only(&db)?;
     let Some((id, name)) = store.find_campaign(args.campaign.as_deref())? else {
-        let names = store.campaign_names()?;
-        match &args.campaign {
-            Some(c) => anyhow::bail!(
-                "{}: --campaign: no campaign named {c:?} (campaigns: {})",
-                db.display(),
-                if names.is_empty() {
-                    "none yet".into()
-                } else {
-                    names.join(", ")
-                }
-            ),
-            None => anyhow::bail!(
-                "{}: no campaign yet (run `sweep run SPEC` first)",
-                db.display()
-            ),
-        }
+        anyhow::bail!(
+            "{}",
+            super::campaign_not_found(&store, args.campaign.as_deref())?
+        )
     };
     let html = build(&store, &db, id)?;
     let out = args

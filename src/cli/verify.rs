@@ -56,7 +56,7 @@ pub fn run(args: &VerifyArgs) -> anyhow::Result<std::process::ExitCode> {
     let campaign_id = match &args.campaign {
         Some(name) => match store.find_campaign(Some(name))? {
             Some((id, _)) => Some(id),
-            None => bail!("{}", super::campaign_not_found(&store, name)?),
+            None => bail!("{}", super::campaign_not_found(&store, Some(name))?),
         },
         None => None,
     };

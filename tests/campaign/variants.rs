@@ -352,3 +352,28 @@ fn adaptive_seeds_stop_at_the_target_and_survive_sigkill() {
     assert_eq!(adaptive_seeds(&db), seeds);
     assert_eq!(samples_hash(&db), samples_hash(&reference));
 }
+
+/// Every command that takes `--campaign` says the same of one the database
+/// does not hold (`cli::campaign_not_found`): the database, the name, and
+/// the campaigns it does hold.
+#[test]
+fn every_command_says_the_same_of_a_campaign_it_does_not_hold() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("one.sqlite");
+    let db_arg = db.to_str().unwrap();
+    let path = write(
+        dir.path(),
+        "one.json",
+        &spec(
+            "one",
+            "",
+            r#"[{ "name": "s1", "strain_per_step": 1e-4, "seeds": 1 }]"#,
+        ),
+    );
+    succeeds(&["run", path.to_str().unwrap(), "--db", db_arg]);
+    let expected = format!("{db_arg}: --campaign: no campaign named \"nope\" (campaigns: one)");
+    for command in ["analyze", "compare", "plot", "report", "verify"] {
+        let err = fails(&[command, "--db", db_arg, "--campaign", "nope"]);
+        assert!(err.contains(&expected), "sweep {command}: {err}");
+    }
+}
