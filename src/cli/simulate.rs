@@ -218,7 +218,8 @@ impl SimulateArgs {
     }
 }
 
-/// `--set PATH=VALUE`: the job with the leaf at PATH replaced by VALUE.
+/// `--set PATH=VALUE`: the job with the leaf at PATH replaced by VALUE (JSON,
+/// else a string), through the setter the spec's axes use.
 fn set_parameter(job: JobParams, setting: &str) -> anyhow::Result<JobParams> {
     let Some((path, text)) = setting.split_once('=') else {
         bail!("--set {setting:?}: expected PATH=VALUE, e.g. model.material.friction_coefficient=2");
@@ -226,26 +227,8 @@ fn set_parameter(job: JobParams, setting: &str) -> anyhow::Result<JobParams> {
     let value: serde_json::Value =
         serde_json::from_str(text).unwrap_or_else(|_| serde_json::Value::String(text.to_string()));
     let mut tree = serde_json::to_value(&job)?;
-    let mut node = &mut tree;
-    for (k, key) in path.split('.').enumerate() {
-        let here = path.split('.').take(k).collect::<Vec<_>>().join(".");
-        let map = node.as_object_mut().with_context(|| {
-            format!("--set {path}: {here} is a value, not a group of parameters")
-        })?;
-        if !map.contains_key(key) {
-            let known: Vec<&str> = map.keys().map(String::as_str).collect();
-            bail!(
-                "--set {path}: no parameter {key:?} in {}; expected one of: {}",
-                if here.is_empty() { "the job" } else { &here },
-                known.join(", ")
-            );
-        }
-        node = map.get_mut(key).expect("present");
-    }
-    if node.is_object() {
-        bail!("--set {path}: a group of parameters, not one value");
-    }
-    *node = value;
+    crate::sweep::path::set_leaf(&mut tree, path, value)
+        .map_err(|e| anyhow::anyhow!("--set {setting}: {e}"))?;
     serde_json::from_value(tree)
         .with_context(|| format!("--set {setting}: not a valid value for {path}"))
 }

@@ -27,6 +27,7 @@ use serde::de::{MapAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 use serde_json::Value;
 
+use super::path::{check_leaf, set_leaf};
 use crate::engine::params::{JobParams, ModelParams, Protocol};
 
 /// The `axes` of a spec: one object of axes (entries in the order written),
@@ -194,67 +195,7 @@ pub struct Variant {
 
 /// Every leaf path of a scene (`model.material.poisson_ratio`, `particles`, …).
 pub fn leaf_paths(scene: &Scene) -> Vec<String> {
-    fn walk(prefix: &str, v: &Value, out: &mut Vec<String>) {
-        match v {
-            Value::Object(m) => {
-                for (k, x) in m {
-                    let p = if prefix.is_empty() {
-                        k.clone()
-                    } else {
-                        format!("{prefix}.{k}")
-                    };
-                    walk(&p, x, out);
-                }
-            }
-            _ => out.push(prefix.to_string()),
-        }
-    }
-    let mut out = Vec::new();
-    walk(
-        "",
-        &serde_json::to_value(scene).expect("scene serialises"),
-        &mut out,
-    );
-    out
-}
-
-/// Edit distance between two strings (by characters).
-fn levenshtein(a: &str, b: &str) -> usize {
-    let a: Vec<char> = a.chars().collect();
-    let b: Vec<char> = b.chars().collect();
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.iter().enumerate() {
-        let mut cur = vec![i + 1; b.len() + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let cost = usize::from(ca != cb);
-            cur[j + 1] = (prev[j] + cost).min(prev[j + 1] + 1).min(cur[j] + 1);
-        }
-        prev = cur;
-    }
-    prev[b.len()]
-}
-
-/// The known paths nearest to `path`: those that contain it (a prefix such as
-/// `protocol.dt`), then those whose field name starts like its own, then by
-/// edit distance.
-pub fn nearest_paths(path: &str, known: &[String]) -> Vec<String> {
-    let last = path.rsplit('.').next().unwrap_or(path);
-    let mut scored: Vec<(usize, &String)> = known
-        .iter()
-        .map(|k| {
-            let kl = k.rsplit('.').next().unwrap_or(k);
-            let d = if k.contains(path) {
-                0
-            } else if kl.starts_with(last) || last.starts_with(kl) {
-                1
-            } else {
-                2 + levenshtein(path, k).min(levenshtein(last, kl) + 2)
-            };
-            (d, k)
-        })
-        .collect();
-    scored.sort();
-    scored.into_iter().take(3).map(|(_, k)| k.clone()).collect()
+    super::path::leaf_paths(&serde_json::to_value(scene).expect("scene serialises"))
 }
 
 /// The value of a variant's leaf in label form: numbers and booleans as
@@ -325,16 +266,14 @@ struct WrittenAxis {
     values: Vec<Value>,
 }
 
-/// The leaves of the base scene, which an axis path must name.
+/// The base scene, whose leaves an axis path must name.
 struct Leaves {
-    known: Vec<String>,
     scene: Value,
 }
 
 impl Leaves {
     fn of(base: &Scene) -> Self {
         Leaves {
-            known: leaf_paths(base),
             scene: serde_json::to_value(base).expect("scene serialises"),
         }
     }
@@ -342,35 +281,7 @@ impl Leaves {
     /// Ok when `path` is a leaf; else an error at `spec_path` naming the
     /// leaves of the group it names, or the nearest known paths.
     fn check(&self, spec_path: &str, path: &str) -> Result<(), AxisError> {
-        let known = &self.known;
-        if known.iter().any(|k| k == path) {
-            return Ok(());
-        }
-        let pointer = format!("/{}", path.replace('.', "/"));
-        if let Some(Value::Object(_)) = self.scene.pointer(&pointer) {
-            let leaves: Vec<&String> = known
-                .iter()
-                .filter(|k| k.starts_with(&format!("{path}.")))
-                .collect();
-            return Err(err(
-                spec_path,
-                format!(
-                    "{path:?} is a group, not a parameter: sweep one of its leaves ({})",
-                    leaves
-                        .iter()
-                        .map(|s| s.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            ));
-        }
-        Err(err(
-            spec_path,
-            format!(
-                "unknown parameter path {path:?}; nearest known paths: {} (any leaf of model, protocol or particles)",
-                nearest_paths(path, known).join(", ")
-            ),
-        ))
+        check_leaf(&self.scene, path).map_err(|e| err(spec_path, e.to_string()))
     }
 
     /// The axis of leaf `path` with the values `v` (a non-empty list).
@@ -639,8 +550,7 @@ fn assign(base: &Value, groups: &[AxisGroup], picks: &[usize]) -> (Value, Point)
     let mut sources = Vec::new();
     for (group, &k) in groups.iter().zip(picks) {
         for axis in &group.axes {
-            let pointer = format!("/{}", axis.path.replace('.', "/"));
-            *value.pointer_mut(&pointer).expect("known leaf") = axis.values[k].clone();
+            set_leaf(&mut value, &axis.path, axis.values[k].clone()).expect("a checked leaf");
             assignments.push((axis.path.clone(), axis.values[k].clone()));
             label.push(format!("{}={}", axis.short, label_value(&axis.values[k])));
             sources.push(format!("{}[{k}]", axis.spec_path));
@@ -736,6 +646,7 @@ pub const TIME_STEP_PATHS: [&str; 4] = [
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sweep::path::nearest_paths;
 
     fn base() -> Scene {
         Scene {

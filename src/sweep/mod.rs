@@ -1,8 +1,10 @@
 //! Sweep specs: parsing and validation (`spec`), axes and their variants
-//! (`axes`), expansion into jobs and job identity (`jobs`).
+//! (`axes`), parameters by their dotted path (`path`), expansion into jobs
+//! and job identity (`jobs`).
 
 pub mod axes;
 pub mod jobs;
+pub mod path;
 pub mod spec;
 
 pub use axes::{Scene, Variant};

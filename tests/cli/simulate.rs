@@ -118,3 +118,59 @@ fn bad_arguments_get_clear_errors() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(err.contains("dt_factor"), "{err}");
 }
+
+/// `--set`'s errors, one table of (setting, what stderr says), through the
+/// real binary; a wrong path reads as it does in a spec's axes (one setter,
+/// `sweep::path`).
+#[test]
+fn set_errors_name_the_path_in_the_axes_wording() {
+    let cases: &[(&str, &str)] = &[
+        (
+            "model.material.friction=2",
+            "--set model.material.friction=2: unknown parameter path \"model.material.friction\"; \
+             nearest known paths: model.material.friction_coefficient",
+        ),
+        (
+            "model.laws.bonds=true",
+            "--set model.laws.bonds=true: \"model.laws.bonds\" is a group, not a parameter: \
+             name one of its leaves (model.laws.bonds.enabled, ",
+        ),
+        (
+            "particles.count=5",
+            "--set particles.count=5: unknown parameter path \"particles.count\"",
+        ),
+        ("particles", "--set \"particles\": expected PATH=VALUE"),
+        (
+            "particles=many",
+            "--set particles=many: not a valid value for particles",
+        ),
+    ];
+    for (setting, expected) in cases {
+        let out = simulate(&["--rate", "v1", "--set", setting]);
+        assert!(!out.status.success(), "--set {setting} succeeded");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.contains(expected), "--set {setting}: {err}");
+    }
+    // The same wrong path in a spec's axes: the same words after its JSON path.
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("axes.json");
+    std::fs::write(
+        &spec,
+        r#"{ "name": "t", "particles": 120, "axes": { "model.material.friction": [2] },
+             "rates": [{ "name": "s1", "strain_per_step": 1e-4, "seeds": 1 }] }"#,
+    )
+    .unwrap();
+    let out = Command::cargo_bin("sweep")
+        .unwrap()
+        .args(["plan", "--no-calibrate", spec.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains(
+            "axes[\"model.material.friction\"]: unknown parameter path \"model.material.friction\"; \
+             nearest known paths: model.material.friction_coefficient"
+        ),
+        "{err}"
+    );
+}
