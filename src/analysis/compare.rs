@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 
 use super::data::CampaignData;
-use super::observables::{Observable, Tolerance};
+use super::observables::{FitTime, Observable, Tolerance};
 use super::stats;
 use crate::engine::contact::Coefficients;
 
@@ -293,12 +293,15 @@ fn seeds_needed(
     Some(hi)
 }
 
-/// The τ of a rate's two-exponential fit: (value, SE).
+/// The τ of a rate's two-exponential fit: (value, SE); None for an
+/// observable that is not one of its times (`Observable::fit_time`, which
+/// names every observable).
 fn tau_of(v: &VariantData, rate: &str, o: Observable) -> Option<(f64, f64)> {
+    let time = o.fit_time()?;
     let (_, t) = v.relaxation_times.iter().find(|(r, _)| r == rate)?;
-    let (x, e) = match o {
-        Observable::Tau1 => (t[0], t[1]),
-        _ => (t[2], t[3]),
+    let (x, e) = match time {
+        FitTime::Tau1 => (t[0], t[1]),
+        FitTime::Tau2 => (t[2], t[3]),
     };
     (x.is_finite() && e.is_finite() && e > 0.0).then_some((x, e))
 }
@@ -730,6 +733,32 @@ pub fn significant_relaxation_times(report: &super::AnalysisReport) -> Vec<(Stri
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn only_the_relaxation_times_read_the_fits_taus() {
+        let v = VariantData {
+            label: "dt_factor=0.02".into(),
+            data: CampaignData {
+                campaign: "t".into(),
+                variant: "dt_factor=0.02".into(),
+                particles: 0,
+                initial_density: 0.5,
+                target_density: 0.95,
+                density_step: 0.01,
+                model: Default::default(),
+                rates: Vec::new(),
+                reference_rate: None,
+            },
+            relaxation_times: vec![("v1".into(), [1.5, 0.1, 20.0, 2.0])],
+        };
+        assert_eq!(tau_of(&v, "v1", Observable::Tau1), Some((1.5, 0.1)));
+        assert_eq!(tau_of(&v, "v1", Observable::Tau2), Some((20.0, 2.0)));
+        assert_eq!(tau_of(&v, "v2", Observable::Tau2), None);
+        for o in Observable::ALL {
+            // A per-job observable is no τ (it used to read τ₂).
+            assert_eq!(tau_of(&v, "v1", o).is_some(), !o.per_job(), "{}", o.name());
+        }
+    }
 
     #[test]
     fn holm_matches_the_step_down_rule() {

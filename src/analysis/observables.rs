@@ -36,6 +36,13 @@ pub enum Observable {
     Tau2,
 }
 
+/// A relaxation time of the two-exponential fit p₀ + p₁e^(−t/τ₁) + p₂e^(−t/τ₂).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FitTime {
+    Tau1,
+    Tau2,
+}
+
 /// How a tolerance δ is meant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Tolerance {
@@ -120,9 +127,26 @@ impl Observable {
             .collect()
     }
 
+    /// Which time of the ensemble's two-exponential fit the observable is;
+    /// None for one that each job has a value of. Every observable is named,
+    /// so that a new one must say which it is.
+    pub fn fit_time(self) -> Option<FitTime> {
+        match self {
+            Observable::Tau1 => Some(FitTime::Tau1),
+            Observable::Tau2 => Some(FitTime::Tau2),
+            Observable::P080
+            | Observable::P085
+            | Observable::P090
+            | Observable::P095
+            | Observable::PRelaxed
+            | Observable::DropPct
+            | Observable::K095 => None,
+        }
+    }
+
     /// Whether each job has a value (else only the ensemble fit has one).
     pub fn per_job(self) -> bool {
-        !matches!(self, Observable::Tau1 | Observable::Tau2)
+        self.fit_time().is_none()
     }
 
     pub fn unit(self) -> &'static str {
