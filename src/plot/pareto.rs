@@ -4,11 +4,14 @@
 //! decades) with ±1 SE bars (a bar that reaches zero is drawn to the foot of
 //! the axis), the Pareto front of (cost, |error|) ringed and joined by a
 //! dashed line, the tolerance δ as a horizontal line, and the reference (zero
-//! error by definition) as a larger marker at the foot of the axis.
+//! error by definition) as a larger marker at the foot of the axis. The
+//! legend, an entry per variant, goes under the panels, so that the error
+//! axis spans the data (inside, a long one raised the top of the log axis
+//! by decades).
 
 use plotters::style::{Color, RGBColor, BLACK};
 
-use super::render::{Axis, Figure, Layer, Panel, Stroke};
+use super::render::{Axis, Figure, Layer, LegendPlace, Panel, Stroke};
 use crate::analysis::compare::{pareto_front, CompareReport};
 use crate::analysis::observables::Observable;
 
@@ -52,6 +55,7 @@ pub(crate) fn figure(report: &CompareReport, observable: Observable) -> Figure {
         panels,
     );
     fig.missing = missing;
+    fig.legend = LegendPlace::Below;
     fig
 }
 
@@ -209,4 +213,117 @@ fn front_layers(panel: &mut Panel, points: &[VariantPoint], floor: f64) {
         Stroke::dashed(RGBColor(60, 60, 60), 2),
         None,
     ));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::compare::{Comparison, Stat, VariantCost, Verdict};
+    use crate::plot::render::drawn_y_ranges;
+
+    /// A comparison of `variant` on p_0.95 at v1: |error| `error_pct` % of a
+    /// 10 MPa reference, ± `se_pct` %.
+    fn comparison(variant: &str, error_pct: f64, se_pct: f64) -> Comparison {
+        let stat = |mean: f64| Stat {
+            n: 12,
+            mean,
+            sd: 1.0,
+            sem: 0.3,
+        };
+        Comparison {
+            variant: variant.into(),
+            rate: "v1".into(),
+            observable: Observable::P095,
+            reference: stat(10.0),
+            value: stat(10.0 + error_pct / 10.0),
+            difference: error_pct / 10.0,
+            difference_se: se_pct / 10.0,
+            dof: 22.0,
+            z: 1.0,
+            relative_difference: error_pct / 100.0,
+            ci90: [0.0, 0.0],
+            tolerance: 0.5,
+            tolerance_rule: "5%".into(),
+            p_value: 0.5,
+            p_holm: 0.5,
+            verdict: Verdict::Undecided,
+            test: "paired".into(),
+            seeds_needed: None,
+            paired_r: None,
+            paired_sd: f64::NAN,
+        }
+    }
+
+    fn cost(variant: &str, seconds: f64) -> VariantCost {
+        VariantCost {
+            variant: variant.into(),
+            rate: "v1".into(),
+            jobs: 12,
+            cpu_seconds_per_job: seconds,
+            cpu_seconds_sem: 0.1 * seconds,
+            wall_seconds_per_job: seconds,
+            particle_steps_per_job: 1e8,
+            ns_per_particle_step: 80.0,
+            speedup: 1.0,
+        }
+    }
+
+    /// A reference and eight variants with long labels, cost and error
+    /// spread into every corner of the panel (so that a legend inside covers
+    /// some wherever it goes), errors from 0.5 % to 40 % ± 30 %.
+    fn report() -> CompareReport {
+        let reference = "dt_factor=0.005 skin_d=0.05";
+        let points = [
+            (10.0, 40.0),
+            (120.0, 35.0),
+            (10.5, 0.5),
+            (60.0, 5.0),
+            (30.0, 12.0),
+            (20.0, 2.0),
+            (80.0, 1.0),
+            (15.0, 20.0),
+        ];
+        let mut costs = vec![cost(reference, 130.0)];
+        let mut comparisons = Vec::new();
+        for (k, (seconds, error)) in points.into_iter().enumerate() {
+            let label = format!("dt_factor=0.0{k} skin_d=0.05 bonds=true (variant {k})");
+            costs.push(cost(&label, seconds));
+            comparisons.push(comparison(&label, error, 0.3 * error));
+        }
+        CompareReport {
+            campaign: "trade-numerics".into(),
+            reference: reference.into(),
+            reference_source: "spec".into(),
+            comparisons,
+            costs,
+            tests: 8,
+            notes: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_error_axis_spans_the_data_not_the_legend() {
+        let fig = figure(&report(), Observable::P095);
+        assert_eq!(fig.legend, LegendPlace::Below);
+        // The data: errors 0.5 % to 40 % with bars of 30 %, the reference a
+        // decade below the smallest (0.05 %).
+        let (lo, hi) = drawn_y_ranges(&fig, (1200, 800))[0];
+        let top: f64 = 40.0 * 1.3;
+        assert!(lo <= 0.05 && lo > 0.05 / 2.0, "foot {lo}");
+        // Within the default headroom (8 % of the span, in decades) of the top.
+        let span = (top / 0.05).log10();
+        assert!(
+            hi >= top && hi <= top * 10f64.powf(0.1 * span),
+            "top {hi} for data up to {top}"
+        );
+        // The same panel with its legend inside: the top goes up by decades,
+        // as it did (docs/figures/trade-numerics-pareto.png reached 10⁶ %).
+        let mut inside = fig.clone();
+        inside.legend = LegendPlace::Corner;
+        let (_, raised) = drawn_y_ranges(&inside, (1200, 800))[0];
+        assert!(
+            raised > 10.0 * hi,
+            "inside, the top is {raised}, below {hi}"
+        );
+    }
 }

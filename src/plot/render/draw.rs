@@ -7,13 +7,13 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::clip::Rect;
-use super::layers::{draw_layers, SpanText};
-use super::legend::{draw_legend, legend_labels, place_legend};
+use super::layers::{draw_layers, legend_layers, SpanText};
+use super::legend::{draw_legend, draw_legend_strip, legend_labels, legend_strip, place_legend};
 use super::text::{draw_notes, draw_title, text_width, wrap};
 use super::ticks::{scale_of, values, Scale, Ticked, X_PADDING};
 use super::{
-    DrawError, Figure, Panel, AXIS_DESC_PX, CAPTION_PX, FONT, MESSAGE_PX, MISSING_COLOR,
-    NOTE_COLOR, TICK_PX,
+    DrawError, Figure, Layer, LegendPlace, Panel, AXIS_DESC_PX, CAPTION_PX, FONT, MESSAGE_PX,
+    MISSING_COLOR, NOTE_COLOR, TICK_PX,
 };
 
 /// A panel's chart: plotters' chart context on our ticked axes.
@@ -29,6 +29,9 @@ pub(super) const CHART_MARGIN_RIGHT_PX: u32 = 28;
 /// Height under the plotting area beyond the tick labels and the axis
 /// description: the ticks and the gaps between them, pixels.
 const X_LABEL_AREA_GAPS_PX: u32 = 28;
+/// Height under the plotting area: the tick labels, the axis description
+/// and the gaps, pixels.
+const X_LABEL_AREA_PX: u32 = TICK_PX + AXIS_DESC_PX + X_LABEL_AREA_GAPS_PX;
 /// Width left of the plotting area beyond the widest tick label and the
 /// axis description: the ticks and the gaps between them, pixels.
 const Y_LABEL_AREA_GAPS_PX: u32 = 30;
@@ -57,14 +60,44 @@ const MESSAGE_LINE_GAP_PX: i32 = 8;
 
 /// Draw a figure on a root area: the title on top, the notes at the foot,
 /// the panels side by side in between (in proportion to the figure's
-/// widths).
+/// widths), each with its legend inside, or for a legend
+/// [`LegendPlace::Below`] one legend of every panel's entries in a strip
+/// under them all.
 pub(crate) fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
 ) -> Result<(), DrawError> {
+    let (areas, strip) = figure_areas(root, fig)?;
+    for (area, panel) in areas.iter().zip(&fig.panels) {
+        draw_chart(area, panel, strip.is_none())?;
+    }
+    if let Some(strip) = strip {
+        draw_legend_strip(&strip, &figure_legend(fig))?;
+    }
+    Ok(())
+}
+
+/// The figure's title and notes drawn; the areas of its panels, and that of
+/// the strip under them for a legend [`LegendPlace::Below`] (none for
+/// legends inside the panels, or no legend entry at all).
+#[allow(clippy::type_complexity)]
+fn figure_areas<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+) -> Result<(Vec<DrawingArea<DB, Shift>>, Option<DrawingArea<DB, Shift>>), DrawError> {
     root.fill(&WHITE)?;
     let body = draw_title(root, &fig.title)?;
-    let charts = draw_notes(body, fig)?;
+    let mut charts = draw_notes(body, fig)?;
+    let mut strip = None;
+    let entries = figure_legend(fig);
+    if fig.legend == LegendPlace::Below && !entries.is_empty() {
+        let (w, h) = charts.dim_in_pixel();
+        let width = w.saturating_sub(CHART_MARGIN_PX + CHART_MARGIN_RIGHT_PX);
+        let strip_h = legend_strip(&charts, &entries, width).height.min(h / 2);
+        let (upper, lower) = charts.split_vertically(h - strip_h);
+        charts = upper;
+        strip = Some(lower);
+    }
     let n = fig.panels.len().max(1);
     let widths: Vec<f64> = if fig.widths.len() == n {
         fig.widths.clone()
@@ -73,18 +106,50 @@ pub(crate) fn draw_figure<DB: DrawingBackend>(
     };
     let total: f64 = widths.iter().sum();
     let (cw, _) = charts.dim_in_pixel();
+    let mut areas = Vec::new();
     let mut rest = charts;
-    for (k, panel) in fig.panels.iter().enumerate() {
+    for (k, width) in widths.iter().enumerate().take(fig.panels.len()) {
         if k + 1 == fig.panels.len() {
-            draw_panel(&rest, panel)?;
+            areas.push(rest);
             break;
         }
-        let px = (cw as f64 * widths[k] / total).round() as i32;
+        let px = (cw as f64 * width / total).round() as i32;
         let (left, right) = rest.split_horizontally(px);
-        draw_panel(&left, panel)?;
+        areas.push(left);
         rest = right;
     }
-    Ok(())
+    Ok((areas, strip))
+}
+
+/// Every panel's legend entries, each label once (its first), in the order
+/// of the panels and of each panel's chart.
+fn figure_legend(fig: &Figure) -> Vec<(&Layer, &str)> {
+    let mut entries: Vec<(&Layer, &str)> = Vec::new();
+    for p in &fig.panels {
+        for (layer, label) in legend_layers(p) {
+            if !entries.iter().any(|(_, l)| *l == label) {
+                entries.push((layer, label));
+            }
+        }
+    }
+    entries
+}
+
+/// The y range (data units) of each panel of `fig` drawn in `size` pixels.
+#[cfg(test)]
+pub(crate) fn drawn_y_ranges(fig: &Figure, size: (u32, u32)) -> Vec<(f64, f64)> {
+    let mut svg = String::new();
+    let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+    let (areas, strip) = figure_areas(&root, fig).expect("layout");
+    areas
+        .iter()
+        .zip(&fig.panels)
+        .map(|(area, p)| {
+            let (_, ys, _) = panel_scales(area, p, strip.is_none()).expect("scales");
+            let data = |v: f64| if ys.log { 10f64.powf(v) } else { v };
+            (data(ys.lo), data(ys.hi))
+        })
+        .collect()
 }
 
 /// Width of the labels left of the plotting area: the widest tick label,
@@ -99,24 +164,19 @@ fn y_label_area<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, ys: &Scale) -
         + Y_LABEL_AREA_GAPS_PX
 }
 
-/// One panel in `area`: its scales, the legend's corner (which may raise the
-/// y scale), the chart with its mesh, then the layers and the texts on it.
-fn draw_panel<DB: DrawingBackend>(
+/// A panel's x and y scales and its legend's corner in `area` (the corner
+/// may raise the y scale; without `legend_inside` nothing does).
+fn panel_scales<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &Panel,
-) -> Result<(), DrawError> {
+    legend_inside: bool,
+) -> Result<(Scale, Scale, SeriesLabelPosition), DrawError> {
     let xs = scale_of(&p.x, values(p, true), X_PADDING, X_PADDING);
     let ys = scale_of(&p.y, values(p, false), p.footroom, p.headroom);
-    let x_area = TICK_PX + AXIS_DESC_PX + X_LABEL_AREA_GAPS_PX;
-    let caption_h = match &p.caption {
-        Some(c) => {
-            area.estimate_text_size(c, &TextStyle::from((FONT, CAPTION_PX).into_font()))?
-                .1
-                + CAPTION_GAP_PX
-        }
-        None => 0,
-    };
-
+    if !legend_inside {
+        return Ok((xs, ys, SeriesLabelPosition::UpperRight));
+    }
+    let caption_h = caption_height(area, p)?;
     let labels = legend_labels(p);
     let y_area_before = y_label_area(area, &ys);
     let (corner, ys) = place_legend(
@@ -125,8 +185,37 @@ fn draw_panel<DB: DrawingBackend>(
         &xs,
         ys,
         &labels,
-        (x_area, y_area_before, caption_h),
+        (X_LABEL_AREA_PX, y_area_before, caption_h),
     );
+    Ok((xs, ys, corner))
+}
+
+/// The height of a panel's caption with the gap under it (0 without one).
+fn caption_height<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+) -> Result<u32, DrawError> {
+    Ok(match &p.caption {
+        Some(c) => {
+            area.estimate_text_size(c, &TextStyle::from((FONT, CAPTION_PX).into_font()))?
+                .1
+                + CAPTION_GAP_PX
+        }
+        None => 0,
+    })
+}
+
+/// The chart of a panel in `area`: its scales, the legend's corner (which
+/// may raise the y scale) if `legend_inside`, the chart with its mesh, then
+/// the layers and the texts on it.
+fn draw_chart<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    legend_inside: bool,
+) -> Result<(), DrawError> {
+    let (xs, ys, corner) = panel_scales(area, p, legend_inside)?;
+    let x_area = X_LABEL_AREA_PX;
+    let labels = legend_labels(p);
 
     let mut builder = ChartBuilder::on(area);
     builder
@@ -155,7 +244,7 @@ fn draw_panel<DB: DrawingBackend>(
 
     let rect: Rect = (xs.lo, xs.hi, ys.lo, ys.hi);
     let span_texts = draw_layers(&mut chart, p, rect)?;
-    let legend = (!labels.is_empty()).then_some(corner);
+    let legend = (legend_inside && !labels.is_empty()).then_some(corner);
     draw_texts(area, &mut chart, p, rect, span_texts, legend)
 }
 

@@ -104,6 +104,60 @@ pub(super) fn draw_layers<'a, DB: DrawingBackend + 'a>(
     Ok(span_texts)
 }
 
+/// The layers of `p` that have a legend entry, with its label, in the order
+/// the chart lists them ([`drawing_rank`] order).
+pub(super) fn legend_layers(p: &Panel) -> Vec<(&Layer, &str)> {
+    let mut layers: Vec<&Layer> = p.layers.iter().collect();
+    layers.sort_by_key(|l| drawing_rank(l));
+    layers
+        .into_iter()
+        .filter_map(|l| {
+            let label = match l {
+                Layer::Line { label, .. }
+                | Layer::Points { label, .. }
+                | Layer::Band { label, .. }
+                | Layer::Span { label, .. } => label.as_deref(),
+                Layer::Key { label, .. } => Some(label.as_str()),
+                Layer::ErrorBars { .. } | Layer::HLine { .. } | Layer::VLine { .. } => None,
+            };
+            label.map(|t| (l, t))
+        })
+        .collect()
+}
+
+/// The legend entries of `entries` on `chart`, with nothing drawn: for a
+/// legend away from the layers' own chart.
+pub(super) fn register_keys<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    entries: &[(&Layer, &str)],
+) -> Result<(), DrawError> {
+    for &(layer, label) in entries {
+        let anno = chart.draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())?;
+        let anno = anno.label(label);
+        match layer {
+            Layer::Line { stroke, .. } => {
+                anno.legend(key_element!(Some(*stroke), None));
+            }
+            Layer::Points {
+                color,
+                radius,
+                filled,
+                ..
+            } => {
+                anno.legend(key_element!(None, Some((*color, *radius, *filled))));
+            }
+            Layer::Key { stroke, marker, .. } => {
+                anno.legend(key_element!(*stroke, *marker));
+            }
+            Layer::Band { color, .. } | Layer::Span { color, .. } => {
+                anno.legend(swatch(*color));
+            }
+            Layer::ErrorBars { .. } | Layer::HLine { .. } | Layer::VLine { .. } => {}
+        }
+    }
+    Ok(())
+}
+
 /// A shaded strip from `x0` to `x1` (data) over the whole height; returns
 /// its x range in plotting coordinates, clipped, if any of it is visible.
 fn draw_span<'a, DB: DrawingBackend + 'a>(

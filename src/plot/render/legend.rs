@@ -1,5 +1,6 @@
 //! The legend: its entries, its corner (the one that covers the fewest drawn
-//! things, the y range raised when every corner covers some), its symbols,
+//! things, the y range raised when every corner covers some) or its strip
+//! under the chart (entries in columns, as few rows as fit), its symbols,
 //! and its box.
 
 use plotters::coord::Shift;
@@ -7,6 +8,7 @@ use plotters::prelude::*;
 
 use super::clip::{clip_polyline, contains, Rect};
 use super::draw::{Chart, CHART_MARGIN_PX, CHART_MARGIN_RIGHT_PX};
+use super::layers::register_keys;
 use super::text::text_width;
 use super::ticks::{scale_from, Scale};
 use super::{DrawError, Layer, Panel, FONT, LEGEND_PX, TICK_PX};
@@ -308,4 +310,76 @@ pub(super) fn place_legend<DB: DrawingBackend>(
         }
     }
     (corner, ys)
+}
+
+/// A legend laid out in a strip: its columns (the indices of each one's
+/// entries, and its width), and the strip's height, pixels.
+pub(super) struct LegendStrip {
+    pub columns: Vec<(Vec<usize>, u32)>,
+    pub height: u32,
+}
+
+/// The fewest rows of legend `entries` whose columns fit in `width` pixels
+/// side by side (one column when even one entry is wider).
+pub(super) fn legend_strip<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(&Layer, &str)],
+    width: u32,
+) -> LegendStrip {
+    let entry_w: Vec<u32> = entries
+        .iter()
+        .map(|(_, label)| {
+            text_width(area, label, LEGEND_PX) + LEGEND_SYMBOL_AREA_PX as u32 + LEGEND_PADDING_PX
+        })
+        .collect();
+    let n = entry_w.len().max(1);
+    let columns_of = |rows: usize| -> Vec<(Vec<usize>, u32)> {
+        (0..entry_w.len())
+            .collect::<Vec<_>>()
+            .chunks(rows)
+            .map(|c| {
+                let w = c.iter().map(|&k| entry_w[k]).max().unwrap_or(0);
+                (c.to_vec(), w + LEGEND_PADDING_PX)
+            })
+            .collect()
+    };
+    let rows = (1..=n)
+        .find(|&rows| columns_of(rows).iter().map(|c| c.1).sum::<u32>() <= width)
+        .unwrap_or(n);
+    let height = rows as f64 * LEGEND_PX as f64 * LEGEND_LINE_HEIGHT
+        + 2.0 * (LEGEND_PADDING_PX as f64 + LEGEND_INSET_PX);
+    LegendStrip {
+        columns: columns_of(rows),
+        height: height.ceil() as u32,
+    }
+}
+
+/// The legend `entries` in the strip `area` under the charts: a borderless
+/// box per column, left to right from the charts' left margin.
+pub(super) fn draw_legend_strip<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(&Layer, &str)],
+) -> Result<(), DrawError> {
+    let (w, _) = area.dim_in_pixel();
+    let width = w.saturating_sub(CHART_MARGIN_PX + CHART_MARGIN_RIGHT_PX);
+    let strip = legend_strip(area, entries, width);
+    let (_, mut rest) = area.split_horizontally(CHART_MARGIN_PX);
+    for (columns, width) in &strip.columns {
+        let (room, _) = rest.dim_in_pixel();
+        let (column, right) = rest.split_horizontally((*width).min(room));
+        let unit = scale_from(0.0, 1.0, false);
+        let mut chart = ChartBuilder::on(&column).build_cartesian_2d(unit.coord(), unit.coord())?;
+        let mine: Vec<_> = columns.iter().map(|&k| entries[k]).collect();
+        register_keys(&mut chart, &mine)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .margin(LEGEND_PADDING_PX)
+            .label_font((FONT, LEGEND_PX))
+            .background_style(WHITE)
+            .border_style(TRANSPARENT)
+            .draw()?;
+        rest = right;
+    }
+    Ok(())
 }

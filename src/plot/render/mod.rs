@@ -26,6 +26,8 @@ mod ticks;
 use plotters::prelude::*;
 
 pub(crate) use draw::draw_figure;
+#[cfg(test)]
+pub(crate) use draw::drawn_y_ranges;
 pub(crate) use labels::sci;
 
 /// The font family registered at start (DejaVu Sans).
@@ -271,6 +273,20 @@ impl Axis {
     }
 }
 
+/// Where a figure's legends go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum LegendPlace {
+    /// Each panel's inside its chart, in the corner that covers the fewest
+    /// drawn things; the top of an automatic y range is raised when every
+    /// corner covers some (for short legends).
+    Corner,
+    /// One legend of every panel's entries (each label once) in a strip
+    /// under the charts, in as few rows as fit: the y ranges span the data
+    /// alone (for long legends, which a raised top would squash the data
+    /// under).
+    Below,
+}
+
 /// One chart.
 #[derive(Clone, Debug)]
 pub(crate) struct Panel {
@@ -332,6 +348,8 @@ pub(crate) struct Figure {
     pub missing: Vec<String>,
     /// Shown in grey under them: how to read what is drawn.
     pub notes: Vec<String>,
+    /// Where the legends go.
+    pub legend: LegendPlace,
 }
 
 impl Figure {
@@ -342,6 +360,7 @@ impl Figure {
             widths: Vec::new(),
             missing: Vec::new(),
             notes: Vec::new(),
+            legend: LegendPlace::Corner,
         }
     }
 }
