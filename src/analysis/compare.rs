@@ -719,7 +719,7 @@ fn failed_jobs_rule(
             };
             notes.insert(format!(
                 "{} {}: {failed} of {of} job(s) failed{books}: compared on its finished jobs only, and never called equivalent",
-                if label.is_empty() { "(no axes)" } else { label.as_str() },
+                super::data::variant_name(label),
                 c.rate
             ));
         }
@@ -832,7 +832,9 @@ mod tests {
 
     #[test]
     fn each_ensemble_observable_reads_its_own_fit_value() {
-        // Distinct values in every slot: 10 + q at rate "r", 20 + q over all rates.
+        // Distinct values in every slot: 10 + q at rate "r", 20 + q over all
+        // rates. No per-job observable reads a fit (τ₂'s value was once
+        // read for every observable that was not τ₁).
         let slot = |v: f64| Some((v, 0.5));
         let fits = EnsembleFits {
             rates: vec![(

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
+use crate::analysis::data::variant_name;
 use crate::analysis::{self, AnalysisOptions, AnalysisReport};
 use crate::plot::{self, Format, PlotOptions};
 use crate::store::Store;
@@ -61,9 +62,10 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
             None => {
                 // The reference variant: the spec's, else the first.
                 let Some((id, _)) = store.find_campaign(args.campaign.as_deref())? else {
-                    // select() says what is missing.
-                    super::analyze::select(&store, args.campaign.as_deref(), None, "plot")?;
-                    unreachable!("select fails without a campaign")
+                    anyhow::bail!(
+                        "{}",
+                        super::campaign_not_found(&store, args.campaign.as_deref())?
+                    )
                 };
                 let c = store.stored_campaign(id)?;
                 let reference = c
@@ -74,7 +76,8 @@ pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
                     .unwrap_or_else(|| c.variants[0].label.clone());
                 if c.variants.len() > 1 {
                     errln!(
-                        "drawing variant {reference:?}, the reference of {} variants (--variant draws another)",
+                        "drawing variant {}, the reference of {} variants (--variant draws another)",
+                        variant_name(&reference),
                         c.variants.len()
                     );
                 }

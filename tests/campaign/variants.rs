@@ -184,7 +184,7 @@ fn extending_an_axis_runs_only_the_new_variant_and_counts_shared_jobs_once() {
     );
     let err = fails(&["analyze", "--db", db_arg, "--variant", "skin_d=0.3"]);
     assert!(
-        err.contains("no variant \"skin_d=0.3\"") && err.contains("\"skin_d=0.2\""),
+        err.contains("no variant \"skin_d=0.3\" (variants: skin_d=0.05, skin_d=0.1, skin_d=0.2)"),
         "{err}"
     );
 }
@@ -216,7 +216,7 @@ fn compare_finds_the_skin_equivalent_and_friction_different() {
         figures.to_str().unwrap(),
     ]);
     assert!(
-        text.contains("reference \"base\" (first value of every axis)"),
+        text.contains("reference base (first value of every axis)"),
         "{text}"
     );
     let verdict = |variant: &str| -> String {
@@ -351,4 +351,29 @@ fn adaptive_seeds_stop_at_the_target_and_survive_sigkill() {
     succeeds(&["run", spec_arg, "--db", &db_arg, "--jobs", "1"]);
     assert_eq!(adaptive_seeds(&db), seeds);
     assert_eq!(samples_hash(&db), samples_hash(&reference));
+}
+
+/// Every command that takes `--campaign` says the same of one the database
+/// does not hold (`cli::campaign_not_found`): the database, the name, and
+/// the campaigns it does hold.
+#[test]
+fn every_command_says_the_same_of_a_campaign_it_does_not_hold() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("one.sqlite");
+    let db_arg = db.to_str().unwrap();
+    let path = write(
+        dir.path(),
+        "one.json",
+        &spec(
+            "one",
+            "",
+            r#"[{ "name": "s1", "strain_per_step": 1e-4, "seeds": 1 }]"#,
+        ),
+    );
+    succeeds(&["run", path.to_str().unwrap(), "--db", db_arg]);
+    let expected = format!("{db_arg}: --campaign: no campaign named \"nope\" (campaigns: one)");
+    for command in ["analyze", "compare", "plot", "report", "verify"] {
+        let err = fails(&[command, "--db", db_arg, "--campaign", "nope"]);
+        assert!(err.contains(&expected), "sweep {command}: {err}");
+    }
 }
