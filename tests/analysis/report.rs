@@ -606,15 +606,24 @@ fn ensemble_observables_are_compared_from_each_variants_fits() {
         );
         assert!(close(se, (rs * rs + vs * vs).sqrt()), "{rate} {o}: SE {se}");
     }
-    // The table of `sweep compare` names the fits over all rates.
+    // The table of `sweep compare` names the fits over all rates (on a copy
+    // of the database: the shared one's invocations are another test's).
+    let copy = c.page.parent().unwrap().join("ensemble-copy.sqlite");
+    conn.execute("VACUUM INTO ?1", [copy.to_str().unwrap()])
+        .unwrap();
     let (text, _) = succeeds(&[
         "compare",
         "--db",
-        c.db.to_str().unwrap(),
+        copy.to_str().unwrap(),
         "--bootstrap",
         "20",
         "--out",
-        c.page.parent().unwrap().join("figures").to_str().unwrap(),
+        c.page
+            .parent()
+            .unwrap()
+            .join("ensemble-figures")
+            .to_str()
+            .unwrap(),
     ]);
     assert!(
         text.contains("over all rates (the rate law, eq. 9, and the asymptote)"),

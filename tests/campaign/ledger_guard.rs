@@ -241,13 +241,25 @@ fn readers_say_so(dir: &Path, db: &Path, failed: (&str, &str, i64)) {
         )),
         "{notes}"
     );
-    // Elsewhere the variant's jobs are the reference's to the bit.
-    assert!(report["comparisons"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|c| c["variant"] == variant && c["rate"] != rate)
-        .all(|c| c["difference"] == 0.0));
+    // At its other rates the variant's jobs are the reference's to the bit.
+    // The fits over all rates (rate "all": the rate law, the asymptote)
+    // hold the rate with the failed job, so they are never equivalent.
+    let others = |pick: &dyn Fn(&serde_json::Value) -> bool| -> Vec<serde_json::Value> {
+        report["comparisons"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["variant"] == variant && c["rate"] != rate && pick(c))
+            .cloned()
+            .collect()
+    };
+    let per_rate = others(&|c| c["rate"] != "all");
+    assert!(!per_rate.is_empty() && per_rate.iter().all(|c| c["difference"] == 0.0));
+    let all_rates = others(&|c| c["rate"] == "all");
+    assert!(
+        all_rates.iter().all(|c| c["verdict"] != "equivalent"),
+        "{all_rates:?}"
+    );
 
     let page = dir.join("guarded.html");
     succeeds(&["report", "--db", db_arg, "--out", page.to_str().unwrap()]);
