@@ -257,7 +257,7 @@ fn readers_say_so(dir: &Path, db: &Path, failed: (&str, &str, i64)) {
     assert!(!per_rate.is_empty() && per_rate.iter().all(|c| c["difference"] == 0.0));
     let all_rates = others(&|c| c["rate"] == "all");
     assert!(
-        all_rates.iter().all(|c| c["verdict"] != "equivalent"),
+        !all_rates.is_empty() && all_rates.iter().all(|c| c["verdict"] != "equivalent"),
         "{all_rates:?}"
     );
 
